@@ -20,3 +20,19 @@ endif()
 add_executable(quell_bench_identify bench_identify.cpp)
 target_link_libraries(quell_bench_identify PRIVATE quell::core benchmark::benchmark quell_warnings)
 target_include_directories(quell_bench_identify PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+
+# The patent's experiment in simulation (issue 8): Markdown tables on stdout; README
+# "Reproducing the patent's experiment". Plain executable (its own timing, child processes).
+find_package(nlohmann_json 3.11 REQUIRED)
+add_executable(quell_bench_patent bench_patent.cpp patent_methods.cpp patent_scaling.cpp)
+target_link_libraries(quell_bench_patent PRIVATE quell::core nlohmann_json::nlohmann_json
+                                                 quell_warnings)
+target_include_directories(quell_bench_patent PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+target_compile_definitions(quell_bench_patent PRIVATE
+  QUELL_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data"
+  QUELL_REFERENCE_DIR="${PROJECT_SOURCE_DIR}/tests/reference")
+if(QUELL_BUILD_TESTS)
+  # Smoke run: the tables on the real seed jobs, small scaling sizes, every --check assertion.
+  add_test(NAME bench_patent_smoke COMMAND quell_bench_patent --quick --check)
+  set_tests_properties(bench_patent_smoke PROPERTIES TIMEOUT 600 LABELS bench)
+endif()
