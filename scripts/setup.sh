@@ -81,7 +81,10 @@ install_missing_packages() {
   fi
 
   echo "setup.sh: installing ${missing[*]}"
-  as_root env DEBIAN_FRONTEND=noninteractive apt-get update -q -o DPkg::Lock::Timeout=300
+  if ! as_root env DEBIAN_FRONTEND=noninteractive apt-get update -q -o DPkg::Lock::Timeout=300; then
+    echo "setup.sh: error: apt-get update failed (see its message above); cannot install ${missing[*]}" >&2
+    return 1
+  fi
   if apt_install "${missing[@]}"; then
     return 0
   fi
@@ -98,7 +101,20 @@ install_missing_packages() {
   fi
 }
 
+# Debian's nodejs comes without npm (NodeSource's includes it): add Debian's npm only then, so
+# that it always matches the nodejs that is installed.
+install_npm_if_missing() {
+  command -v npm >/dev/null 2>&1 && return 0
+  echo "setup.sh: nodejs has no npm; installing Debian's npm package"
+  as_root env DEBIAN_FRONTEND=noninteractive apt-get update -q -o DPkg::Lock::Timeout=300
+  if ! apt_install npm; then
+    echo "setup.sh: error: cannot install Debian package 'npm' (see apt-get's message above)" >&2
+    return 1
+  fi
+}
+
 install_missing_packages
+install_npm_if_missing
 # The dashboard's npm packages (uPlot, playwright-core for its browser tests), pinned by
 # web/package-lock.json.
 "$repo_root/scripts/web-setup.sh"
