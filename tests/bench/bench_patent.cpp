@@ -4,7 +4,8 @@
 //      command velocity / acceleration and whether the limits held (1a seed path, 1b the path
 //      traversed further so the desired itself peaks at the limits);
 //   2  as the patent's Table 2: full against limited look-ahead, errors and solve times;
-//   3  robustness: the controller's model off by +-5 % in frequency and +-30 % in damping;
+//   3  robustness: the controller's model off by +-5 % in frequency and +-30 % in damping
+//      (3b: FBS against each error alone, by size);
 //   4  scaling with trajectory length and control points (child processes, peak RSS).
 // Usage: quell_bench_patent [--quick] [--check] [--csv FILE] [--no-scaling]
 //   --quick  one timing run, small scaling sizes (the ctest smoke run)
@@ -162,10 +163,11 @@ std::pair<Timed, Timed> table2(const CompensationJob& seed, const CompensationJo
       "compensate CPU [ms] | solve [ms, wall] |\n");
   std::printf("|---|---|---:|---:|---:|---:|---:|---:|\n");
   std::printf(
-      "| patent, FIG. 10 path (real numbers from its Table 2) | complete | 6.8 | 2.5 | "
+      "| patent (its FIG. 10 path, its Table 2) | complete | 6.8 | 2.5 | "
       "44.5 | 14.3 | — | 65,150 |\n");
   std::printf(
-      "| patent, FIG. 10 path | limited (window not given) | 6.8 | 2.5 | 44.5 | 14.3 | "
+      "| patent (its FIG. 10 path, its Table 2) | limited (window not given) | 6.8 | 2.5 | 44.5 | "
+      "14.3 | "
       "— | 3,747 |\n");
   const Lookahead settings[] = {
       {}, kLimited, {LookaheadMode::kLimited, 1500, 500}, {LookaheadMode::kLimited, 4000, 2000}};
@@ -247,6 +249,35 @@ void table3(const CompensationJob& seed) {
       "damping ratio scaled. Seed path, L1 = 100 mm/s, L2 = 8000 mm/s²; last column: "
       "worst contour RMS over the four wrong models / exact model, and / uncompensated "
       "contour RMS.\n\n");
+}
+
+/// Table 3b: FBS alone against the size of each model error separately.
+void table3b(const CompensationJob& seed) {
+  std::vector<quell::PlantModel> truth;
+  for (const auto& a : seed.axes) truth.push_back(a.plant);
+  std::printf("### Table 3b: FBS (full look-ahead) against one model error at a time\n\n");
+  std::printf("| model | X RMS [µm] | Y RMS [µm] | contour RMS [µm] |\n|---|---:|---:|---:|\n");
+  const Method fbs{.name = "FBS", .kind = Method::Kind::kFbs};
+  const std::pair<double, double> cases[] = {{0.95, 1},  {0.98, 1}, {0.99, 1}, {0.995, 1},
+                                             {1.005, 1}, {1.01, 1}, {1.02, 1}, {1.05, 1},
+                                             {1, 0.7},   {1, 0.9},  {1, 1.1},  {1, 1.3}};
+  for (const auto& [f, z] : cases) {
+    CompensationJob model = seed;
+    for (auto& a : model.axes)
+      a.plant = quell::bench::perturbed(std::get<quell::ModalModel>(a.plant), f, z);
+    const Outcome o = quell::bench::run_method(fbs, model, truth);
+    const std::string label =
+        f != 1 ? fmt("f %+.1f %%", 100 * (f - 1)) : fmt("ζ %+.0f %%", 100 * (z - 1));
+    if (!o.ok) {
+      std::printf("| %s | failed: %s |||\n", label.c_str(), o.message.c_str());
+      continue;
+    }
+    std::printf("| %s | %.2f | %.2f | %.2f |\n", label.c_str(), 1e3 * o.axes[0].rms_error,
+                1e3 * o.axes[1].rms_error, 1e3 * o.contour_rms);
+  }
+  std::printf(
+      "\nSame setting as table 3: every mode of both axes changed the same way, the "
+      "truth is Table 1.\n\n");
 }
 
 /// Table 4 and the CSV for the plot.
@@ -366,9 +397,15 @@ void run_checks(const CompensationJob& seed, const std::vector<Outcome>& t1a,
           fmt("axis %.0f: limited RMS %.4g within 2 %% of full %.4g", a, lim, full),
           "patent Table 2 (identical errors); README 'Benchmarks' (within 0.6 %)");
   }
+  // Every scaling case ran, or the core refused it with its clear ill-conditioning error (knot
+  // spans so short that the plant filters the basis to rank deficiency); never a crash,
+  // timeout or other failure.
   for (const auto& r : t4)
-    check(r.ok, "scaling case " + std::to_string(r.c.samples) + " samples ran: " + r.message,
-          "table 4");
+    check(r.ok || r.message.rfind("fail ill_conditioned", 0) == 0,
+          "scaling " + std::to_string(r.c.samples) + " samples, spacing " +
+              fmt("%g", r.c.knot_spacing_samples) + (r.c.window_samples ? ", limited" : ", full") +
+              ": " + (r.ok ? "ran" : r.message),
+          "table 4; ARCHITECTURE: bad input gets a clear error");
 }
 
 }  // namespace
@@ -407,6 +444,7 @@ int main(int argc, char** argv) {
       at_limits);
   const auto t2 = table2(seed, at_limits, quick ? 1 : 5);
   table3(seed);
+  table3b(seed);
   std::vector<quell::bench::ScalingResult> t4;
   if (scaling) t4 = table4("/proc/self/exe", quick, csv);
   if (checks) run_checks(seed, t1a, t1b, t2, t4);
