@@ -1,5 +1,5 @@
 # The server side: JSON codec (contracts C1-C3), storage, the REST service and its HTTP layer,
-# and the quell program (C4).
+# the DDS front end (C6), the quell program (C4) and the example DDS controller.
 find_package(nlohmann_json 3.11 REQUIRED)
 
 add_subdirectory(codec)
@@ -7,4 +7,6 @@ add_subdirectory(store)
 add_subdirectory(service)
 add_subdirectory(http)
 add_subdirectory(client)
+add_subdirectory(dds)
 add_subdirectory(cli)
+add_subdirectory(examples)

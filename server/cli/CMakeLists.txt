@@ -14,6 +14,7 @@ include(GNUInstallDirs)
 target_compile_definitions(quell PRIVATE QUELL_VERSION="${PROJECT_VERSION}"
   QUELL_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   QUELL_INSTALL_DATA_DIR="${CMAKE_INSTALL_FULL_DATADIR}/quell")
-target_link_libraries(quell PRIVATE quell::codec quell::service quell::http quell_warnings)
+target_link_libraries(quell PRIVATE quell::codec quell::service quell::http quell::dds
+  quell_warnings)
 set_target_properties(quell PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 install(TARGETS quell RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

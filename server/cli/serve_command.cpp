@@ -8,6 +8,7 @@
 #include "arguments.hpp"
 #include "exit_codes.hpp"
 #include "quell/codec/json_codec.hpp"
+#include "quell/dds/front.hpp"
 #include "quell/http/server.hpp"
 #include "quell/service/log.hpp"
 #include "quell/service/service.hpp"
@@ -118,6 +119,22 @@ int run_serve(std::span<const std::string> args, std::ostream& out, std::ostream
         .grace = std::chrono::milliseconds(static_cast<long long>(options.grace_seconds * 1e3))};
     server_options.limits.max_body_bytes = options.max_body_bytes;
     http::Server server(server_options, service);
+    // After the HTTP server (which owns the signal handling), so that it is deleted first:
+    // SIGINT/SIGTERM delete the DDS participant and leave nothing in /dev/shm.
+    std::unique_ptr<dds::DdsFront> dds_front;
+    if (options.dds_domain) {
+      dds_front = std::make_unique<dds::DdsFront>(
+          dds::DdsConfig{.domain = *options.dds_domain,
+                         .qos_file = options.dds_qos,
+                         .participant_profile = options.dds_profile},
+          service,
+          dds::DdsFrontOptions{.stream_timeout = std::chrono::milliseconds(static_cast<long long>(
+                                   options.dds_stream_timeout_seconds * 1e3))});
+      service::log_line("info", {{"event", "dds_serving"},
+                                 {"domain", *options.dds_domain},
+                                 {"profile", options.dds_profile},
+                                 {"qos", options.dds_qos.string()}});
+    }
     service::log_line("info", {{"event", "listening"},
                                {"url", server.url()},
                                {"data", config.data_dir.string()},
@@ -127,6 +144,7 @@ int run_serve(std::span<const std::string> args, std::ostream& out, std::ostream
                                {"token", config.token.has_value()}});
     out << "quell: listening on " << server.url() << std::endl;
     const bool drained = server.run();
+    dds_front.reset();  // before a possible _Exit below
     service::log_line("info", {{"event", "stopped"}, {"drained", drained}});
     if (!drained) {
       // Jobs still running past the grace period stay unfinished on disk and are re-queued on

@@ -108,6 +108,17 @@ const std::map<std::string, Setter>& setters() {
        [](ServeOptions& o, const std::string&, const std::string& v) { o.seed_plants = v; }},
       {"seed_job",
        [](ServeOptions& o, const std::string&, const std::string& v) { o.seed_job = v; }},
+      {"dds_domain",
+       [](ServeOptions& o, const std::string& n, const std::string& v) {
+         o.dds_domain = static_cast<int>(parse_integer(n, v, 0, 232));  // RTPS port mapping
+       }},
+      {"dds_qos", [](ServeOptions& o, const std::string&, const std::string& v) { o.dds_qos = v; }},
+      {"dds_profile",
+       [](ServeOptions& o, const std::string&, const std::string& v) { o.dds_profile = v; }},
+      {"dds_stream_timeout",
+       [](ServeOptions& o, const std::string& n, const std::string& v) {
+         o.dds_stream_timeout_seconds = parse_seconds(n, v);
+       }},
   };
   return table;
 }
@@ -154,7 +165,7 @@ void apply_config(const fs::path& path, ServeOptions& options) {
     }
     // Relative paths in a config file are relative to the file, not to the working directory.
     const bool is_path = key == "data" || key == "token_file" || key == "web_root" ||
-                         key == "seed_plants" || key == "seed_job";
+                         key == "seed_plants" || key == "seed_job" || key == "dds_qos";
     if (is_path && fs::path(text_value).is_relative()) {
       text_value = (path.parent_path() / text_value).string();
     }
@@ -197,6 +208,8 @@ ServeOptions default_serve_options() {
                       installed / "seed_table1_plants.json"});
   options.seed_job = first_existing({source / "tests" / "data" / "seed_butterfly_job.json",
                                      installed / "seed_butterfly_job.json"});
+  options.dds_qos =
+      first_existing({source / "proto" / "quell_qos.xml", installed / "quell_qos.xml"});
   return options;
 }
 

@@ -6,7 +6,8 @@ add_library(quell_codec
   src/plant_codec.cpp
   src/job_sections.cpp
   src/job_codec.cpp
-  src/result_codec.cpp)
+  src/result_codec.cpp
+  src/stream_codec.cpp)
 add_library(quell::codec ALIAS quell_codec)
 target_include_directories(quell_codec
   PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>

@@ -310,6 +310,7 @@ void JobManager::finish(const std::shared_ptr<Entry>& entry, JobStatus status, j
     entry->job.reset();
   }
   if (result) cache_result(entry->id, result);
+  notify_finished(entry->id, status);
   try {
     store_.put_finished(entry->id,
                         result ? std::optional<std::string>(
@@ -322,6 +323,16 @@ void JobManager::finish(const std::shared_ptr<Entry>& entry, JobStatus status, j
   }
   const std::lock_guard lock(mutex_);
   entry->unwritten_result.reset();
+}
+
+void JobManager::add_finish_listener(FinishListener listener) {
+  const std::lock_guard lock(listeners_mutex_);
+  listeners_.push_back(std::move(listener));
+}
+
+void JobManager::notify_finished(const std::string& id, JobStatus status) const {
+  const std::lock_guard lock(listeners_mutex_);
+  for (const FinishListener& listener : listeners_) listener(id, status);
 }
 
 json JobManager::view_locked(const Entry& entry) const {

@@ -27,7 +27,10 @@ HttpResponse post_job(const Context& context, const HttpRequest& request) {
   HttpResponse error;
   const auto body = parse_body(request, error);
   if (!body) return error;
+  return submit_job(context, *body);
+}
 
+HttpResponse submit_job(const Context& context, const json& body) {
   // Remember which stored plants the job used: the job record keeps a copy of them.
   std::map<std::string, json> used_plants;
   const codec::PlantResolver resolve = [&](const std::string& id) -> std::optional<PlantModel> {
@@ -38,7 +41,7 @@ HttpResponse post_job(const Context& context, const HttpRequest& request) {
   };
   CompensationJob job;
   try {
-    job = codec::job_from_json(*body, resolve);
+    job = codec::job_from_json(body, resolve);
   } catch (const InvalidInput& invalid_job) {
     const bool unknown_plant = invalid_job.problem().starts_with("unknown plant id");
     return invalid(unknown_plant ? "unknown_plant" : "invalid_field", invalid_job);
@@ -56,7 +59,7 @@ HttpResponse post_job(const Context& context, const HttpRequest& request) {
   }
   json plants = json::object();
   for (auto& [id, plant] : used_plants) plants[id] = std::move(plant);
-  const SubmitOutcome outcome = context.jobs.submit(*body, plants, std::move(job));
+  const SubmitOutcome outcome = context.jobs.submit(body, plants, std::move(job));
   if (outcome.kind != SubmitOutcome::Kind::kAccepted) return queue_refusal(outcome);
   HttpResponse response = json_response(202, outcome.view);
   response.headers.emplace_back("Location", "/api/v1/jobs/" + outcome.id);

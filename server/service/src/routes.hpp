@@ -28,6 +28,8 @@ HttpResponse get_frequency_response(const Context& context, const std::string& i
 
 // job_routes.cpp
 HttpResponse post_job(const Context& context, const HttpRequest& request);
+/// The part of post_job after the body is parsed (also used by the DDS front end).
+HttpResponse submit_job(const Context& context, const nlohmann::json& body);
 HttpResponse list_jobs(const Context& context, const Target& target);
 HttpResponse get_job(const Context& context, const std::string& id);
 HttpResponse delete_job(const Context& context, const std::string& id);

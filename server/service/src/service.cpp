@@ -107,6 +107,16 @@ HttpResponse Service::handle(const HttpRequest& request) {
   }
 }
 
+HttpResponse Service::submit_job(const nlohmann::json& body) {
+  try {
+    const routes::Context context{config_, plants_, jobs_};
+    return routes::submit_job(context, body);
+  } catch (const std::exception& error) {
+    log_line("error", {{"event", "submit_failed"}, {"message", error.what()}});
+    return error_response(500, "internal", "", error.what());
+  }
+}
+
 HttpResponse Service::route(const HttpRequest& request) {
   const Target target = parse_target(request.target);
   if (!target.valid) {

@@ -11,6 +11,7 @@
 #include <condition_variable>
 #include <cstdint>
 #include <deque>
+#include <functional>
 #include <list>
 #include <map>
 #include <memory>
@@ -45,6 +46,10 @@ struct SubmitOutcome {
 };
 
 enum class CancelOutcome { kNotFound, kCancelled, kCancelling, kAlreadyFinished };
+
+/// Told that a job finished (succeeded, failed or cancelled), on the thread that finished it,
+/// once its outcome and result are readable through view() and result().
+using FinishListener = std::function<void(const std::string& id, codec::JobStatus status)>;
 
 class JobManager {
  public:
@@ -83,6 +88,10 @@ class JobManager {
 
   JobGauges gauges() const;
 
+  /// Adds a listener for every job that finishes from now on (the DDS front answers its
+  /// requests this way). Listeners must be quick: they run on worker threads.
+  void add_finish_listener(FinishListener listener);
+
   /// Stops accepting, lets running jobs finish for up to `grace`, then stops the workers.
   /// Returns false when a job was still running at the deadline (it will be re-queued on the
   /// next start, since its outcome was never written).
@@ -95,6 +104,7 @@ class JobManager {
   void run(const std::shared_ptr<Entry>& entry);
   void finish(const std::shared_ptr<Entry>& entry, codec::JobStatus status, nlohmann::json outcome,
               std::shared_ptr<const nlohmann::json> result);
+  void notify_finished(const std::string& id, codec::JobStatus status) const;
   void enqueue_locked(std::shared_ptr<Entry> entry);
   nlohmann::json view_locked(const Entry& entry) const;
   int retry_after_locked() const;
@@ -118,6 +128,9 @@ class JobManager {
   double mean_solve_s_ = 0.05;        ///< for Retry-After; updated as jobs finish
   std::uint64_t sequence_ = 0;        ///< orders jobs created in the same millisecond
   std::vector<std::thread> workers_;
+
+  mutable std::mutex listeners_mutex_;
+  std::vector<FinishListener> listeners_;
 
   mutable std::mutex cache_mutex_;
   mutable std::list<std::pair<std::string, std::shared_ptr<const nlohmann::json>>> cache_;

@@ -30,6 +30,10 @@ class Service {
   /// Routes one request. Never throws: failures become JSON error responses.
   HttpResponse handle(const HttpRequest& request);
 
+  /// Queues a parsed C2 job exactly as POST /api/v1/jobs does (same validation, same queue,
+  /// same responses); for fronts that are not HTTP (DDS). Never throws.
+  HttpResponse submit_job(const nlohmann::json& body);
+
   /// Requests cheap enough to answer on an I/O thread (health, metrics); everything else is
   /// handed to a handler pool by the HTTP layer.
   static bool is_quick(const HttpRequest& request);

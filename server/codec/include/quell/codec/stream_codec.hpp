@@ -1,0 +1,19 @@
+// The settings of a stream (DDS TrajectorySegment.options_json) -> core's StreamSettings.
+#pragma once
+
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "quell/streaming.hpp"
+
+namespace quell::codec {
+
+/// Reads the C2-style stream settings: "spline" {degree, knot_spacing_samples (whole samples)},
+/// "lookahead" {mode: "limited", window_samples, commit_samples}, "limits",
+/// "initial_conditions". Absent sections keep StreamSettings' defaults. Errors are
+/// InvalidInput with paths under `root` ("options_json.spline.degree").
+StreamSettings stream_settings_from_json(const nlohmann::json& options, double sample_time_s,
+                                         const std::string& root);
+
+}  // namespace quell::codec

@@ -1,0 +1,47 @@
+// The controller side of contract C6: what a machine controller links to talk to Quell over
+// DDS (used by server/examples and the tests). Thread-safe.
+#pragma once
+
+#include <chrono>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "quell.h"
+#include "quell/dds/participant.hpp"
+
+namespace quell::dds {
+
+class Controller {
+ public:
+  /// Joins the domain with readers for results and commands and writers for the rest.
+  explicit Controller(const DdsConfig& config);
+  ~Controller();
+  Controller(const Controller&) = delete;
+  Controller& operator=(const Controller&) = delete;
+
+  /// Waits until a service's readers and writers are matched (all four topics a controller
+  /// talks on): false at the timeout.
+  bool wait_for_service(std::chrono::milliseconds timeout);
+
+  /// Publishes a plant and waits until the service has acknowledged it (then it is stored,
+  /// or refused with a log line): false at the timeout.
+  bool publish_plant(const PlantModel& plant, std::chrono::milliseconds timeout);
+
+  /// Publishes a request (false if the write failed).
+  bool send_request(const CompensationRequest& request);
+  /// The result for `request_id`, waiting up to `timeout`.
+  std::optional<CompensationResult> wait_for_result(const std::string& request_id,
+                                                    std::chrono::milliseconds timeout);
+
+  bool send_segment(const TrajectorySegment& segment);
+  /// The next command segment of `stream_id` in arrival order, waiting up to `timeout`.
+  std::optional<CommandSegment> next_command(const std::string& stream_id,
+                                             std::chrono::milliseconds timeout);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace quell::dds

@@ -1,0 +1,147 @@
+#include "quell/dds/participant.hpp"
+
+#include <algorithm>
+#include <array>
+#include <stdexcept>
+
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/topic/Topic.hpp>
+#include <fastdds/dds/topic/TypeSupport.hpp>
+
+#include "quellPubSubTypes.h"
+
+#ifndef QUELL_SOURCE_DIR
+#define QUELL_SOURCE_DIR ""
+#endif
+#ifndef QUELL_INSTALL_DATA_DIR
+#define QUELL_INSTALL_DATA_DIR ""
+#endif
+
+namespace quell::dds {
+
+namespace fdds = eprosima::fastdds::dds;
+namespace fs = std::filesystem;
+
+fs::path default_qos_file() {
+  const fs::path source = fs::path(QUELL_SOURCE_DIR) / "proto" / "quell_qos.xml";
+  std::error_code error;
+  if (fs::exists(source, error)) return source;
+  return fs::path(QUELL_INSTALL_DATA_DIR) / "quell_qos.xml";
+}
+
+const char* topic_name(Topic topic) {
+  switch (topic) {
+    case Topic::kPlants:
+      return "quell/plants";
+    case Topic::kRequests:
+      return "quell/requests";
+    case Topic::kResults:
+      return "quell/results";
+    case Topic::kTrajectory:
+      return "quell/trajectory";
+    case Topic::kCommands:
+      return "quell/commands";
+  }
+  return "";
+}
+
+namespace {
+
+constexpr std::array kTopics{Topic::kPlants, Topic::kRequests, Topic::kResults,
+                             Topic::kTrajectory, Topic::kCommands};
+
+fdds::TypeSupport type_of(Topic topic) {
+  switch (topic) {
+    case Topic::kPlants:
+      return fdds::TypeSupport(new quell::dds::PlantModelPubSubType());
+    case Topic::kRequests:
+      return fdds::TypeSupport(new quell::dds::CompensationRequestPubSubType());
+    case Topic::kResults:
+      return fdds::TypeSupport(new quell::dds::CompensationResultPubSubType());
+    case Topic::kTrajectory:
+      return fdds::TypeSupport(new quell::dds::TrajectorySegmentPubSubType());
+    case Topic::kCommands:
+      return fdds::TypeSupport(new quell::dds::CommandSegmentPubSubType());
+  }
+  throw std::logic_error("unknown topic");
+}
+
+const char* profile_of(Topic topic) {
+  return topic == Topic::kPlants ? "quell_plants" : "quell_keep_all";
+}
+
+}  // namespace
+
+struct Participant::Impl {
+  fdds::DomainParticipant* participant = nullptr;
+  fdds::Publisher* publisher = nullptr;
+  fdds::Subscriber* subscriber = nullptr;
+  std::array<fdds::Topic*, kTopics.size()> topics{};
+};
+
+Participant::Participant(const DdsConfig& config) : impl_(std::make_unique<Impl>()) {
+  auto* factory = fdds::DomainParticipantFactory::get_instance();
+  const fs::path qos = config.qos_file.empty() ? default_qos_file() : config.qos_file;
+  if (factory->load_XML_profiles_file(qos.string()) != ReturnCode_t::RETCODE_OK) {
+    throw std::runtime_error("cannot load the DDS QoS profiles from " + qos.string());
+  }
+  fdds::DomainParticipantQos participant_qos;
+  if (factory->get_participant_qos_from_profile(config.participant_profile, participant_qos) !=
+      ReturnCode_t::RETCODE_OK) {
+    throw std::runtime_error("no DDS participant profile '" + config.participant_profile +
+                             "' in " + qos.string());
+  }
+  participant_qos.name(config.name);
+  impl_->participant = factory->create_participant(
+      static_cast<fdds::DomainId_t>(config.domain), participant_qos);
+  if (!impl_->participant) {
+    throw std::runtime_error("cannot create a DDS participant on domain " +
+                             std::to_string(config.domain));
+  }
+  impl_->publisher = impl_->participant->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
+  impl_->subscriber = impl_->participant->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
+  for (std::size_t i = 0; i < kTopics.size(); ++i) {
+    fdds::TypeSupport type = type_of(kTopics[i]);
+    type.register_type(impl_->participant);
+    impl_->topics[i] = impl_->participant->create_topic(topic_name(kTopics[i]), type.get_type_name(),
+                                                        fdds::TOPIC_QOS_DEFAULT);
+  }
+  if (!impl_->publisher || !impl_->subscriber ||
+      std::find(impl_->topics.begin(), impl_->topics.end(), nullptr) != impl_->topics.end()) {
+    impl_->participant->delete_contained_entities();
+    factory->delete_participant(impl_->participant);
+    throw std::runtime_error("cannot create the DDS topics on domain " +
+                             std::to_string(config.domain));
+  }
+}
+
+Participant::~Participant() {
+  // Entities first (their listeners stop being called), then the participant.
+  impl_->participant->delete_contained_entities();
+  fdds::DomainParticipantFactory::get_instance()->delete_participant(impl_->participant);
+}
+
+fdds::DataWriter* Participant::writer(Topic topic, fdds::DataWriterListener* listener) {
+  fdds::Topic* t = impl_->topics[static_cast<std::size_t>(topic)];
+  fdds::DataWriter* writer = impl_->publisher->create_datawriter_with_profile(
+      t, profile_of(topic), listener, fdds::StatusMask::all());
+  if (!writer) {
+    throw std::runtime_error(std::string("cannot create a DDS writer on ") + topic_name(topic));
+  }
+  return writer;
+}
+
+fdds::DataReader* Participant::reader(Topic topic, fdds::DataReaderListener* listener) {
+  fdds::Topic* t = impl_->topics[static_cast<std::size_t>(topic)];
+  fdds::DataReader* reader = impl_->subscriber->create_datareader_with_profile(
+      t, profile_of(topic), listener, fdds::StatusMask::all());
+  if (!reader) {
+    throw std::runtime_error(std::string("cannot create a DDS reader on ") + topic_name(topic));
+  }
+  return reader;
+}
+
+}  // namespace quell::dds

@@ -1,0 +1,170 @@
+#include "stream_session.hpp"
+
+#include <cmath>
+
+#include "quell/codec/limits.hpp"
+#include "quell/codec/stream_codec.hpp"
+#include "quell/dds/convert.hpp"
+#include "quell/error.hpp"
+
+namespace quell::dds {
+
+namespace {
+
+std::string indexed(const std::string& name, std::size_t index) {
+  return name + "[" + std::to_string(index) + "]";
+}
+
+quell::PlantModel resolve_plant(const StreamAxis& axis, const std::string& field,
+                                const codec::PlantResolver& plants) {
+  if (!axis.plant_id().empty() && !axis.plant().empty()) {
+    throw InvalidInput(field + ".plant", "give either plant_id or an inline plant, not both");
+  }
+  if (!axis.plant_id().empty()) {
+    auto found = plants(axis.plant_id());
+    if (!found) throw InvalidInput(field + ".plant_id", "unknown plant id '" + axis.plant_id() + "'");
+    return *found;
+  }
+  if (axis.plant().empty()) throw InvalidInput(field + ".plant_id", "each axis needs a plant");
+  const std::string plant_field = field + ".plant[0]";
+  try {
+    return codec::plant_from_json(plant_to_c1(axis.plant().front(), plant_field)).model;
+  } catch (const InvalidInput& error) {
+    if (error.field().starts_with(plant_field)) throw;
+    throw error.at(plant_field);
+  }
+}
+
+}  // namespace
+
+CommandSegment StreamSession::answer(const TrajectorySegment& segment, std::string status) const {
+  CommandSegment reply;
+  reply.stream_id(stream_id_);
+  reply.sequence_number(segment.sequence_number());
+  reply.first_sample(emitted_);
+  reply.delay_samples(axes_.empty() ? 0 : static_cast<std::int32_t>(axes_.front().delay_samples()));
+  reply.status(std::move(status));
+  return reply;
+}
+
+void StreamSession::open(const TrajectorySegment& first, const codec::PlantResolver& plants) {
+  if (!(first.sample_time_s() > 0) || !std::isfinite(first.sample_time_s())) {
+    throw InvalidInput("sample_time_s", "must be a finite number > 0");
+  }
+  if (first.axes().empty()) throw InvalidInput("axes", "segment 0 must declare the axes");
+  if (first.axes().size() > codec::kMaxAxes) {
+    throw InvalidInput("axes", "at most " + std::to_string(codec::kMaxAxes) + " axes");
+  }
+  nlohmann::json options;
+  if (!first.options_json().empty()) {
+    try {
+      options = codec::parse_json(first.options_json());
+    } catch (const InvalidInput& error) {
+      throw error.at("options_json");
+    }
+  }
+  const StreamSettings settings =
+      codec::stream_settings_from_json(options, first.sample_time_s(), "options_json");
+  std::vector<quell::PlantModel> models;
+  for (std::size_t a = 0; a < first.axes().size(); ++a) {
+    models.push_back(resolve_plant(first.axes()[a], indexed("axes", a), plants));
+  }
+  std::vector<StreamingCompensator> axes;
+  for (std::size_t a = 0; a < models.size(); ++a) {
+    try {
+      axes.emplace_back(models[a], settings);
+    } catch (const InvalidInput& error) {
+      // Settings errors name StreamSettings members; plant errors name the model.
+      throw error.at(indexed("axes", a));
+    }
+  }
+  sample_time_s_ = first.sample_time_s();
+  axes_ = std::move(axes);
+}
+
+void StreamSession::check_samples(const TrajectorySegment& segment) const {
+  if (segment.sequence_number() > 0 && !segment.axes().empty()) {
+    throw InvalidInput("axes", "only segment 0 declares the axes");
+  }
+  if (segment.sequence_number() > 0 && !segment.options_json().empty()) {
+    throw InvalidInput("options_json", "only segment 0 carries the settings");
+  }
+  if (segment.sample_time_s() != sample_time_s_) {
+    throw InvalidInput("sample_time_s", "must stay " + std::to_string(sample_time_s_) +
+                                            " s for the whole stream");
+  }
+  if (segment.samples().size() != axes_.size()) {
+    throw InvalidInput("samples", "has " + std::to_string(segment.samples().size()) +
+                                      " axes; the stream has " + std::to_string(axes_.size()));
+  }
+  const std::size_t length = segment.samples().front().size();
+  for (std::size_t a = 0; a < segment.samples().size(); ++a) {
+    const std::vector<double>& values = segment.samples()[a];
+    if (values.size() != length) {
+      throw InvalidInput(indexed("samples", a),
+                         "has " + std::to_string(values.size()) + " samples; samples[0] has " +
+                             std::to_string(length) + " (all axes must be the same length)");
+    }
+    for (std::size_t k = 0; k < values.size(); ++k) {
+      if (!std::isfinite(values[k])) {
+        throw InvalidInput(indexed(indexed("samples", a), k), "must be a finite number");
+      }
+    }
+  }
+}
+
+CommandSegment StreamSession::process(const TrajectorySegment& segment,
+                                      const codec::PlantResolver& plants) {
+  if (ended_) return answer(segment, "unknown_stream");
+  if (segment.sequence_number() != expected_sequence_) {
+    CommandSegment reply = answer(segment, "out_of_order");
+    reply.error_field("sequence_number");
+    reply.message("expected " + std::to_string(expected_sequence_) + ", got " +
+                  std::to_string(segment.sequence_number()));
+    return reply;
+  }
+  try {
+    if (segment.sequence_number() == 0) open(segment, plants);
+    check_samples(segment);
+  } catch (const InvalidInput& error) {
+    if (segment.sequence_number() == 0) axes_.clear();  // segment 0 may be sent again
+    CommandSegment reply = answer(segment, "invalid");
+    reply.error_field(error.field());
+    reply.message(error.problem());
+    return reply;
+  }
+  ++expected_sequence_;
+
+  std::vector<std::vector<double>> commands(axes_.size());
+  for (std::size_t a = 0; a < axes_.size(); ++a) {
+    const std::vector<double>& desired = segment.samples()[a];
+    SolverStatus status = axes_[a].push(desired, commands[a]);
+    if (status == SolverStatus::kOptimal && segment.end()) status = axes_[a].finish(commands[a]);
+    if (status != SolverStatus::kOptimal) {
+      ended_ = true;
+      CommandSegment reply =
+          answer(segment, status == SolverStatus::kInfeasible ? "infeasible" : "failed");
+      reply.error_field(indexed("axes", a));
+      reply.message(axes_[a].message());
+      return reply;
+    }
+  }
+  CommandSegment reply = answer(segment, segment.end() ? "finished" : "ok");
+  emitted_ += commands.front().size();
+  reply.commands(std::move(commands));
+  if (segment.end()) ended_ = true;
+  return reply;
+}
+
+CommandSegment StreamSession::close(const std::string& why) {
+  ended_ = true;
+  CommandSegment reply;
+  reply.stream_id(stream_id_);
+  reply.sequence_number(expected_sequence_);
+  reply.first_sample(emitted_);
+  reply.status("closed");
+  reply.message(why);
+  return reply;
+}
+
+}  // namespace quell::dds

@@ -1,0 +1,41 @@
+// One stream of trajectory segments: checks each segment, feeds core's streaming
+// compensator of every axis and answers with the command segment now due.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "quell.h"
+#include "quell/codec/json_codec.hpp"
+#include "quell/streaming.hpp"
+
+namespace quell::dds {
+
+class StreamSession {
+ public:
+  explicit StreamSession(std::string stream_id) : stream_id_(std::move(stream_id)) {}
+
+  /// The answer to `segment` (never throws; errors become a status, see quell.idl).
+  CommandSegment process(const TrajectorySegment& segment, const codec::PlantResolver& plants);
+  /// The answer when the stream is closed from outside ("closed": timeout, controller gone).
+  CommandSegment close(const std::string& why);
+
+  /// Finished, failed or closed: the session can be dropped.
+  bool ended() const { return ended_; }
+  bool opened() const { return !axes_.empty(); }
+
+ private:
+  void open(const TrajectorySegment& first, const codec::PlantResolver& plants);
+  void check_samples(const TrajectorySegment& segment) const;
+  CommandSegment answer(const TrajectorySegment& segment, std::string status) const;
+
+  std::string stream_id_;
+  std::uint64_t expected_sequence_ = 0;
+  double sample_time_s_ = 0;
+  std::vector<StreamingCompensator> axes_;
+  std::uint64_t emitted_ = 0;
+  bool ended_ = false;
+};
+
+}  // namespace quell::dds

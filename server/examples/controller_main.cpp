@@ -1,0 +1,262 @@
+// quell-controller: the example DDS controller (see controller_usage()).
+#include <algorithm>
+#include <atomic>
+#include <csignal>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <sstream>
+#include <thread>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "controller_options.hpp"
+#include "quell/dds/controller.hpp"
+#include "quell/dds/convert.hpp"
+
+namespace quell::examples {
+namespace {
+
+using nlohmann::json;
+using Clock = std::chrono::steady_clock;
+
+std::atomic<bool> interrupted{false};
+
+extern "C" void on_signal(int) { interrupted = true; }
+
+json read_json(const std::filesystem::path& path) {
+  std::ifstream file(path);
+  if (!file) throw UsageError("cannot read " + path.string());
+  return json::parse(file);
+}
+
+struct Axis {
+  std::string name;
+  std::vector<double> desired;
+  dds::StreamAxis declaration;
+};
+
+std::vector<Axis> axes_of(const json& job) {
+  std::vector<Axis> axes;
+  for (const json& axis : job.at("axes")) {
+    Axis a;
+    a.name = axis.value("name", "axis" + std::to_string(axes.size()));
+    a.desired = axis.at("desired").get<std::vector<double>>();
+    a.declaration.name(a.name);
+    if (axis.contains("plant_id")) a.declaration.plant_id(axis.at("plant_id").get<std::string>());
+    if (axis.contains("plant")) a.declaration.plant().push_back(dds::plant_from_c1(axis["plant"], ""));
+    axes.push_back(std::move(a));
+  }
+  return axes;
+}
+
+struct StreamOutcome {
+  std::string status = "no reply";
+  std::string message;
+  std::vector<std::vector<double>> commands;  ///< per axis, from sample 0
+  std::vector<double> latency_ms;             ///< per answered segment
+  long delay_samples = 0;
+};
+
+StreamOutcome run_stream(dds::Controller& controller, const std::vector<Axis>& axes,
+                         double sample_time_s, const std::string& id,
+                         const ControllerOptions& options) {
+  const long total = static_cast<long>(axes.front().desired.size());
+  const long segments = (total + options.segment_samples - 1) / options.segment_samples;
+  const long to_send = options.stop_after_segments >= 0
+                           ? std::min(segments, options.stop_after_segments)
+                           : segments;
+  std::vector<Clock::time_point> sent(static_cast<std::size_t>(segments));
+  std::mutex sent_mutex;
+  StreamOutcome outcome;
+  outcome.commands.resize(axes.size());
+
+  std::thread receiver([&] {
+    const auto wait = std::chrono::milliseconds(static_cast<long>(options.wait_s * 1e3));
+    for (long answered = 0; answered < to_send && !interrupted; ++answered) {
+      const auto reply = controller.next_command(id, wait);
+      if (!reply) {
+        outcome.status = "no reply";
+        outcome.message = "no command segment within " + std::to_string(options.wait_s) + " s";
+        return;
+      }
+      const auto now = Clock::now();
+      {
+        const std::lock_guard lock(sent_mutex);
+        const auto seq = static_cast<std::size_t>(reply->sequence_number());
+        if (seq < sent.size()) {
+          outcome.latency_ms.push_back(
+              std::chrono::duration<double, std::milli>(now - sent[seq]).count());
+        }
+      }
+      outcome.status = reply->status();
+      outcome.message = reply->message();
+      outcome.delay_samples = reply->delay_samples();
+      if (reply->status() != "ok" && reply->status() != "finished") {
+        if (!reply->error_field().empty()) outcome.message = reply->error_field() + ": " + outcome.message;
+        return;
+      }
+      for (std::size_t a = 0; a < axes.size() && a < reply->commands().size(); ++a) {
+        const auto& c = reply->commands()[a];
+        outcome.commands[a].insert(outcome.commands[a].end(), c.begin(), c.end());
+      }
+      if (reply->status() == "finished") return;
+    }
+  });
+
+  const Clock::time_point start = Clock::now();
+  for (long s = 0; s < to_send && !interrupted; ++s) {
+    const long first = s * options.segment_samples;
+    const long count = std::min(options.segment_samples, total - first);
+    if (options.rate_hz > 0) {
+      // A real controller has the samples of a segment once their time has come.
+      std::this_thread::sleep_until(
+          start + std::chrono::duration_cast<Clock::duration>(
+                      std::chrono::duration<double>(static_cast<double>(first) / options.rate_hz)));
+    }
+    dds::TrajectorySegment segment;
+    segment.stream_id(id);
+    segment.sequence_number(static_cast<std::uint64_t>(s));
+    segment.sample_time_s(sample_time_s);
+    if (s == 0) {
+      for (const Axis& axis : axes) segment.axes().push_back(axis.declaration);
+      segment.options_json(options.options_json);
+    }
+    for (const Axis& axis : axes) {
+      segment.samples().emplace_back(axis.desired.begin() + first,
+                                     axis.desired.begin() + first + count);
+    }
+    segment.end(s + 1 == segments);
+    {
+      const std::lock_guard lock(sent_mutex);
+      sent[static_cast<std::size_t>(s)] = Clock::now();
+    }
+    controller.send_segment(segment);
+  }
+  receiver.join();
+  return outcome;
+}
+
+double percentile(std::vector<double> values, double p) {
+  if (values.empty()) return 0;
+  std::sort(values.begin(), values.end());
+  const auto index = static_cast<std::size_t>(p * static_cast<double>(values.size() - 1) + 0.5);
+  return values[std::min(index, values.size() - 1)];
+}
+
+void write_csv(const std::filesystem::path& path, const std::vector<Axis>& axes,
+               const StreamOutcome& outcome, double sample_time_s) {
+  std::ofstream csv(path);
+  csv << "sample,t_s";
+  for (const Axis& axis : axes) csv << ',' << axis.name << "_desired," << axis.name << "_command";
+  csv << '\n' << std::setprecision(17);
+  const std::size_t rows = outcome.commands.front().size();
+  for (std::size_t k = 0; k < rows; ++k) {
+    csv << k << ',' << static_cast<double>(k) * sample_time_s;
+    for (std::size_t a = 0; a < axes.size(); ++a) {
+      csv << ',' << axes[a].desired[k] << ',' << outcome.commands[a][k];
+    }
+    csv << '\n';
+  }
+}
+
+int run_request(dds::Controller& controller, const json& job, const ControllerOptions& options) {
+  const auto wait = std::chrono::milliseconds(static_cast<long>(options.wait_s * 1e3));
+  const dds::CompensationRequest request = dds::request_from_c2(job, options.stream_id);
+  const Clock::time_point start = Clock::now();
+  controller.send_request(request);
+  const auto result = controller.wait_for_result(request.request_id(), wait);
+  const double ms = std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+  if (!result) {
+    std::cerr << "error: no result within " << options.wait_s << " s\n";
+    return 1;
+  }
+  std::ofstream(*options.request_output) << dds::result_to_c3(*result).dump() << '\n';
+  std::cout << "request " << request.request_id() << ": " << result->status() << " (job "
+            << result->job_id() << ") round trip " << std::fixed << std::setprecision(2) << ms
+            << " ms\n";
+  if (result->status() != "succeeded") {
+    std::cerr << "error: " << (result->error_field().empty() ? "" : result->error_field() + ": ")
+              << result->error_message() << '\n';
+    return result->status() == "rejected" ? 2 : 1;
+  }
+  return 0;
+}
+
+int run(const ControllerOptions& options) {
+  const json job = read_json(options.job);
+  dds::Controller controller(options.dds);
+  const auto wait = std::chrono::milliseconds(static_cast<long>(options.wait_s * 1e3));
+  if (!controller.wait_for_service(wait)) {
+    std::cerr << "error: no Quell service on DDS domain " << options.dds.domain << " within "
+              << options.wait_s << " s\n";
+    return 1;
+  }
+  if (options.request_output) return run_request(controller, job, options);
+
+  const std::vector<Axis> axes = axes_of(job);
+  const double sample_time_s = job.at("sample_time_s").get<double>();
+  std::vector<StreamOutcome> outcomes(static_cast<std::size_t>(options.streams));
+  std::vector<std::thread> threads;
+  for (int s = 0; s < options.streams; ++s) {
+    const std::string id =
+        options.streams == 1 ? options.stream_id : options.stream_id + "-" + std::to_string(s);
+    threads.emplace_back([&, s, id] {
+      outcomes[static_cast<std::size_t>(s)] = run_stream(controller, axes, sample_time_s, id, options);
+    });
+  }
+  for (std::thread& t : threads) t.join();
+
+  std::vector<double> all;
+  int exit_code = 0;
+  json stats = {{"streams", json::array()}};
+  for (std::size_t s = 0; s < outcomes.size(); ++s) {
+    const StreamOutcome& o = outcomes[s];
+    all.insert(all.end(), o.latency_ms.begin(), o.latency_ms.end());
+    const bool complete = o.status == "finished" || (options.stop_after_segments >= 0 && o.status == "ok");
+    if (!complete) exit_code = 1;
+    std::cout << "stream " << s << ": " << o.status << (o.message.empty() ? "" : " (" + o.message + ")")
+              << ", " << o.commands.front().size() << " command samples, delay " << o.delay_samples
+              << " samples\n";
+    stats["streams"].push_back({{"status", o.status},
+                                {"message", o.message},
+                                {"command_samples", o.commands.front().size()},
+                                {"delay_samples", o.delay_samples},
+                                {"segments_answered", o.latency_ms.size()},
+                                {"latency_ms", o.latency_ms}});
+  }
+  stats["latency_ms"] = {{"count", all.size()},
+                         {"p50", percentile(all, 0.50)},
+                         {"p99", percentile(all, 0.99)},
+                         {"max", all.empty() ? 0.0 : *std::max_element(all.begin(), all.end())}};
+  std::cout << std::fixed << std::setprecision(3) << "segment latency over " << all.size()
+            << " segments: p50 " << stats["latency_ms"]["p50"].get<double>() << " ms, p99 "
+            << stats["latency_ms"]["p99"].get<double>() << " ms, max "
+            << stats["latency_ms"]["max"].get<double>() << " ms\n";
+  if (!options.csv.empty() && !outcomes.empty()) {
+    write_csv(options.csv, axes, outcomes.front(), sample_time_s);
+  }
+  if (!options.stats_json.empty()) std::ofstream(options.stats_json) << stats.dump(2) << '\n';
+  return interrupted ? 130 : exit_code;
+}
+
+}  // namespace
+}  // namespace quell::examples
+
+int main(int argc, char** argv) {
+  using namespace quell::examples;
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
+  const std::vector<std::string> args(argv + 1, argv + argc);
+  try {
+    return run(parse_controller_options(args));
+  } catch (const UsageError& error) {
+    const bool help = std::string(error.what()).starts_with("Usage:");
+    (help ? std::cout : std::cerr) << (help ? "" : "error: ") << error.what() << '\n';
+    return help ? 0 : 2;
+  } catch (const std::exception& error) {
+    std::cerr << "error: " << error.what() << '\n';
+    return 1;
+  }
+}

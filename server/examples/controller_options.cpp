@@ -1,0 +1,102 @@
+#include "controller_options.hpp"
+
+#include <cstdlib>
+
+namespace quell::examples {
+
+namespace {
+
+double number(const std::string& name, const std::string& text, double min, double max) {
+  char* end = nullptr;
+  const double value = std::strtod(text.c_str(), &end);
+  if (text.empty() || *end != '\0' || !(value >= min) || !(value <= max)) {
+    throw UsageError(name + " needs a number in [" + std::to_string(min) + ", " +
+                     std::to_string(max) + "], got '" + text + "'");
+  }
+  return value;
+}
+
+long whole(const std::string& name, const std::string& text, long min, long max) {
+  const double value = number(name, text, static_cast<double>(min), static_cast<double>(max));
+  if (value != static_cast<double>(static_cast<long>(value))) {
+    throw UsageError(name + " needs a whole number, got '" + text + "'");
+  }
+  return static_cast<long>(value);
+}
+
+}  // namespace
+
+std::string controller_usage() {
+  return R"(Usage: quell-controller --dds-domain N [options]
+
+Streams the desired path of a C2 job (default: the seed butterfly, 10 kHz) to a Quell service
+over DDS in fixed-size segments, receives the compensated command, writes it to CSV and prints
+per-segment latency statistics. With --request, sends the job as one CompensationRequest
+instead and writes the C3 result.
+
+  --dds-domain N          DDS domain of the service (required).
+  --dds-qos FILE          QoS profiles (default: proto/quell_qos.xml).
+  --dds-profile NAME      quell_loopback (default) or quell_network.
+  --job FILE              C2 job whose axes (desired, plant) are sent.
+  --request OUT.json      Request/reply: write the C3 result to OUT.json.
+  --stream-id ID          Stream id (default quell-controller; with --streams K, ID-0..K-1).
+  --options JSON          Stream settings, e.g. '{"lookahead": {"mode": "limited",
+                          "window_samples": 2000, "commit_samples": 1000}}'.
+  --segment-samples N     Samples per segment (default 100).
+  --rate-hz R             Send samples at this rate (default 10000; 0: as fast as possible).
+  --streams K             Run K streams of the same path at once (default 1).
+  --csv FILE              Write sample, t_s, <axis>_desired, <axis>_command (stream 0).
+  --stats-json FILE       Write the latency statistics as JSON.
+  --stop-after N          Leave after N segments without sending the end (tests).
+  --wait S                Seconds to wait for the service and for each reply (default 10).
+)";
+}
+
+ControllerOptions parse_controller_options(std::span<const std::string> args) {
+  ControllerOptions options;
+  options.job = QUELL_DEFAULT_JOB;
+  bool have_domain = false;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    const std::string& name = args[i];
+    if (name == "-h" || name == "--help") throw UsageError(controller_usage());
+    if (i + 1 >= args.size()) throw UsageError("option " + name + " needs a value");
+    const std::string& value = args[++i];
+    if (name == "--dds-domain") {
+      options.dds.domain = static_cast<int>(whole(name, value, 0, 232));
+      have_domain = true;
+    } else if (name == "--dds-qos") {
+      options.dds.qos_file = value;
+    } else if (name == "--dds-profile") {
+      options.dds.participant_profile = value;
+    } else if (name == "--job") {
+      options.job = value;
+    } else if (name == "--request") {
+      options.request_output = value;
+    } else if (name == "--stream-id") {
+      options.stream_id = value;
+    } else if (name == "--options") {
+      options.options_json = value;
+    } else if (name == "--segment-samples") {
+      options.segment_samples = whole(name, value, 1, 1'000'000);
+    } else if (name == "--rate-hz") {
+      options.rate_hz = number(name, value, 0, 1e7);
+    } else if (name == "--streams") {
+      options.streams = static_cast<int>(whole(name, value, 1, 64));
+    } else if (name == "--csv") {
+      options.csv = value;
+    } else if (name == "--stats-json") {
+      options.stats_json = value;
+    } else if (name == "--stop-after") {
+      options.stop_after_segments = whole(name, value, 0, 1'000'000'000);
+    } else if (name == "--wait") {
+      options.wait_s = number(name, value, 0.1, 3600);
+    } else {
+      throw UsageError("unknown option '" + name + "' (see --help)");
+    }
+  }
+  if (!have_domain) throw UsageError("--dds-domain is required (see --help)");
+  options.dds.name = "quell-controller";
+  return options;
+}
+
+}  // namespace quell::examples

@@ -1,0 +1,37 @@
+// Command line of quell-controller.
+#pragma once
+
+#include <filesystem>
+#include <optional>
+#include <span>
+#include <stdexcept>
+#include <string>
+
+#include "quell/dds/participant.hpp"
+
+namespace quell::examples {
+
+struct UsageError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+struct ControllerOptions {
+  dds::DdsConfig dds;
+  std::filesystem::path job;              ///< C2 job: its axes, plants and sample time
+  std::optional<std::filesystem::path> request_output;  ///< --request: one request, C3 here
+  std::filesystem::path csv;              ///< stream mode: sample, t, desired and command per axis
+  std::filesystem::path stats_json;       ///< stream mode: latency statistics as JSON
+  std::string stream_id = "quell-controller";
+  std::string options_json;               ///< stream settings (TrajectorySegment.options_json)
+  long segment_samples = 100;
+  double rate_hz = 10'000;                ///< pacing of the samples; 0: as fast as possible
+  int streams = 1;                        ///< concurrent streams of the same path
+  long stop_after_segments = -1;          ///< leave without the end segment after this many
+  double wait_s = 10;                     ///< for the service and for each reply
+};
+
+/// Throws UsageError.
+ControllerOptions parse_controller_options(std::span<const std::string> args);
+std::string controller_usage();
+
+}  // namespace quell::examples
