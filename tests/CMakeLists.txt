@@ -18,3 +18,7 @@ endif()
 if(QUELL_BUILD_SERVER AND TARGET quell)
   add_subdirectory(integration)
 endif()
+# quell serve --dds-domain over a real loopback-only DDS domain (contract C6).
+if(QUELL_BUILD_SERVER AND TARGET quell-controller)
+  add_subdirectory(dds)
+endif()
