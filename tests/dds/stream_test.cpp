@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <set>
 #include <sstream>
 #include <thread>
 
@@ -224,6 +225,45 @@ TEST(DdsStream, SigtermAndSigintDeleteTheParticipant) {
     EXPECT_FALSE(of_domain().empty()) << "the server's shared-memory files exist while it runs";
     EXPECT_EQ(server.stop(signal), 0) << server.log();
     EXPECT_EQ(of_domain(), std::vector<std::string>{}) << "left in /dev/shm";
+  }
+}
+
+// The UDP sockets of a process as "address:port" (hex, as in /proc/net/udp), from its file
+// descriptors' socket inodes.
+std::vector<std::string> udp_sockets_of(pid_t pid) {
+  std::set<std::string> inodes;
+  std::error_code error;
+  for (const auto& fd : fs::directory_iterator("/proc/" + std::to_string(pid) + "/fd", error)) {
+    const std::string target = fs::read_symlink(fd.path(), error).string();
+    if (target.rfind("socket:[", 0) == 0) inodes.insert(target.substr(8, target.size() - 9));
+  }
+  std::vector<std::string> sockets;
+  for (const char* table : {"/proc/net/udp", "/proc/net/udp6"}) {
+    std::ifstream file(table);
+    std::string line;
+    std::getline(file, line);  // header
+    while (std::getline(file, line)) {
+      std::istringstream row(line);
+      std::vector<std::string> cells;
+      for (std::string cell; row >> cell;) cells.push_back(cell);
+      if (cells.size() > 9 && inodes.count(cells[9]) != 0) sockets.push_back(cells[1]);
+    }
+  }
+  return sockets;
+}
+
+TEST(DdsNetwork, TheLoopbackProfileBindsOnlyToLoopback) {
+  const int domain = 51;
+  TempDir dir;
+  ServerProcess server(dir.path() / "data", dds_serve_args(domain));
+  ASSERT_TRUE(server.started()) << server.banner();
+  dds::Controller controller(controller_config(domain));
+  ASSERT_TRUE(controller.wait_for_service(20s));
+  const std::vector<std::string> sockets = udp_sockets_of(server.pid());
+  ASSERT_FALSE(sockets.empty()) << "DDS uses UDP for discovery";
+  for (const std::string& socket : sockets) {
+    // 0100007F is 127.0.0.1 in /proc/net/udp's byte order; an IPv6 socket would be longer.
+    EXPECT_EQ(socket.substr(0, 9), "0100007F:") << socket << " is not bound to 127.0.0.1";
   }
 }
 

@@ -49,6 +49,7 @@ class ServerProcess {
   ServerProcess& operator=(const ServerProcess&) = delete;
 
   std::uint16_t port() const { return port_; }
+  pid_t pid() const { return pid_; }
   bool started() const { return port_ != 0; }
   /// The first line of standard output, or everything when it never started.
   const std::string& banner() const { return banner_; }
