@@ -5,8 +5,9 @@
 #
 #   scripts/demo.sh [--listen HOST:PORT] [--data DIR] [other quell serve options]
 #
-# Defaults: 127.0.0.1:8080 and build/release/demo-data (kept between runs; the demo job is
-# queued only while the service has no job yet).
+# Defaults: 127.0.0.1:8080, build/release/demo-data (kept between runs; the demo job is
+# queued only while the service has no job yet) and DDS on domain 0 with the loopback-only
+# profile (--dds-domain N to change it), for build/release/bin/quell-controller.
 set -euo pipefail
 
 repo_root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -16,11 +17,13 @@ preset="release"
 quell="$repo_root/build/$preset/bin/quell"
 listen="127.0.0.1:8080"
 data="$repo_root/build/$preset/demo-data"
+dds_domain=0
 extra=()
 while (($# > 0)); do
   case "$1" in
     --listen) listen="${2:?demo.sh: --listen needs HOST:PORT}"; shift 2 ;;
     --data) data="${2:?demo.sh: --data needs a directory}"; shift 2 ;;
+    --dds-domain) dds_domain="${2:?demo.sh: --dds-domain needs a number}"; shift 2 ;;
     *) extra+=("$1"); shift ;;
   esac
 done
@@ -32,7 +35,8 @@ banner="$(mktemp)"
 trap 'rm -f "$banner"' EXIT
 "$quell" serve --listen "$listen" --data "$data" --web-root "$repo_root/web" \
   --preload-seed --seed-plants "$seed_plants" \
-  --seed-job "$repo_root/tests/data/seed_butterfly_job.json" ${extra[@]+"${extra[@]}"} \
+  --seed-job "$repo_root/tests/data/seed_butterfly_job.json" --dds-domain "$dds_domain" \
+  ${extra[@]+"${extra[@]}"} \
   > >(tee "$banner") &
 server=$!
 # Ctrl-C / TERM go to the service, which drains and exits 0.
@@ -46,6 +50,7 @@ if url="$(sed -n 's/^quell: listening on //p' "$banner")" && [[ -n "$url" ]]; th
   echo
   echo "== Quell dashboard: $url/"
   echo "== API:             $url/api/v1/jobs   (seed plants: $url/api/v1/plants)"
+  echo "== DDS:             domain $dds_domain (loopback only); try build/$preset/bin/quell-controller --dds-domain $dds_domain"
   echo "== Ctrl-C stops the service."
   echo
 fi
