@@ -142,26 +142,52 @@ paths:
                 properties:
                   plants: {type: array, items: {$ref: '#/components/schemas/Plant'}}
     post:
-      summary: Store a C1 plant
+      summary: Store a C1 plant (a measured one is fitted first)
+      description: |
+        A plant of model type `frf` or `io_data` (or an FRF as `text/csv`) is fitted to a modal
+        model of Eq. 1 before the 201 (on the request's handler thread, at most 20,000 points in
+        the band per fit and points x modes^2 <= 2e6; more is a 400 on `frequency_hz` /
+        `segment_length` or `modes`). What is stored is
+        the fitted `modal` model with `fit` (quality) and `measurement` (the FRF, or the H1
+        estimate with coherence) beside it; jobs that use the plant get the modal model.
+        Bad data is refused by field: `model.frequency_hz[11]` (not increasing, <= 0),
+        `model.real[3]` (not a number; NaN arrives as null), `model.modes` (too few points
+        for the modes), `model.band_hz` (no point in the band); for CSV `line 7`, `modes`,
+        `band_hz`.
       security: [{bearer: []}, {}]
+      parameters:
+        - {name: modes, in: query, schema: {type: integer, minimum: 1, maximum: 50}, description: 'text/csv only, required: modes to fit'}
+        - {name: name, in: query, schema: {type: string}, description: 'text/csv only: the plant name'}
+        - {name: band_hz, in: query, schema: {type: string, example: '5,200'}, description: 'text/csv only: LOW,HIGH in Hz, fit only this band'}
+        - {name: unity_dc_gain, in: query, schema: {type: boolean, default: false}, description: 'text/csv only'}
+        - {name: columns, in: query, schema: {enum: [auto, real_imag, magnitude_phase], default: auto}, description: 'text/csv only: without a header line, which columns follow frequency'}
       requestBody:
         required: true
-        content: {application/json: {schema: {$ref: '#/components/schemas/Plant'}}}
+        content:
+          application/json: {schema: {$ref: '#/components/schemas/Plant'}}
+          text/csv:
+            schema: {type: string}
+            example: "frequency_hz,real,imag\n1.0,0.998,-0.012\n1.1,0.997,-0.014\n"
+            description: |
+              A measured FRF: columns frequency (Hz), real, imag — or frequency, magnitude (dB),
+              phase (deg) — separated by commas, semicolons, tabs or blanks; an optional header
+              names them (units in brackets are ignored) and may add weight and coherence
+              columns; '#' starts a comment line.
       responses:
         '201':
-          description: Stored; Location names it
+          description: Stored; Location names it. Identified plants carry `fit` (not `measurement`).
           headers: {Location: {schema: {type: string}}}
           content: {application/json: {schema: {$ref: '#/components/schemas/Plant'}}}
         '400': {$ref: '#/components/responses/Error400'}
         '401': {$ref: '#/components/responses/Error401'}
         '413': {$ref: '#/components/responses/Error413'}
-        '415': {$ref: '#/components/responses/Error415'}
+        '415': {description: 'Body neither application/json nor text/csv', content: {application/json: {schema: {$ref: '#/components/schemas/Error'}}}}
   /plants/{id}:
     parameters: [{$ref: '#/components/parameters/id'}]
     get:
       summary: One plant
       responses:
-        '200': {description: The plant, content: {application/json: {schema: {$ref: '#/components/schemas/Plant'}}}}
+        '200': {description: 'The plant; an identified one with `fit` and `measurement`', content: {application/json: {schema: {$ref: '#/components/schemas/Plant'}}}}
         '404': {$ref: '#/components/responses/Error404'}
     delete:
       summary: Remove a plant (jobs already accepted keep their copy)
@@ -173,7 +199,7 @@ paths:
   /plants/{id}/frequency_response:
     parameters: [{$ref: '#/components/parameters/id'}]
     get:
-      summary: Bode data and pole-zero map of a plant
+      summary: Bode data and pole-zero map of a plant (and its measurement when identified)
       parameters:
         - {name: f_min, in: query, schema: {type: number, default: 1, exclusiveMinimum: 0}, description: Hz}
         - {name: f_max, in: query, schema: {type: number, default: 1000}, description: 'Hz; at most Nyquist for discrete plants'}
@@ -198,6 +224,25 @@ paths:
                   stable: {type: boolean}
                   discrete: {type: boolean}
                   sample_time_s: {type: number}
+                  fit: {$ref: 'schemas/plant.schema.json#/$defs/fit'}
+                  measurement:
+                    description: |
+                      Identified plants only: the measured points within [f_min, f_max] (every
+                      k-th when more than 20,000), for the Bode overlay. The phase is unwrapped
+                      and put on the model curve's branch (a multiple of 360 degrees).
+                    type: object
+                    required: [frequency_hz, magnitude_db, phase_deg, real, imag, points, source_points, decimated]
+                    properties:
+                      frequency_hz: {type: array, items: {type: number}}
+                      magnitude_db: {type: array, items: {type: [number, 'null']}, description: 'null where the response is 0'}
+                      phase_deg: {type: array, items: {type: number}}
+                      real: {type: array, items: {type: number}}
+                      imag: {type: array, items: {type: number}}
+                      coherence: {type: array, items: {type: number}, description: 'io_data: coherence of the H1 estimate'}
+                      points: {type: integer}
+                      source_points: {type: integer, description: measured points in the range}
+                      decimated: {type: boolean}
+                      sample_time_s: {type: number}
         '400': {$ref: '#/components/responses/Error400'}
         '404': {$ref: '#/components/responses/Error404'}
   /jobs:

@@ -8,7 +8,8 @@ add_executable(quell_integration_tests
   durability_test.cpp
   queue_test.cpp
   security_test.cpp
-  schema_test.cpp)
+  schema_test.cpp
+  plants_identify_test.cpp)
 target_link_libraries(quell_integration_tests PRIVATE quell::http_client
   nlohmann_json::nlohmann_json GTest::gmock GTest::gtest_main quell_warnings)
 target_compile_definitions(quell_integration_tests PRIVATE

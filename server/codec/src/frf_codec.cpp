@@ -118,7 +118,7 @@ bool is_measured_model(const json& model) {
   return parsed == ModelType::kFrf || parsed == ModelType::kIoData;
 }
 
-FrfPlant parse_frf_plant(const json& model) {
+MeasuredModel read_measured_model(const json& model) {
   const JsonNode node(model, "");
   node.expect_object();
   const JsonNode type_node = node.required("type");
@@ -128,9 +128,38 @@ FrfPlant parse_frf_plant(const json& model) {
     type_node.fail("expected 'frf' or 'io_data', got '" + type + "'");
   }
   const bool io_data = model_type == ModelType::kIoData;
-  FrfData measurement = io_data ? read_io_data(node) : read_frf(node);
-  FrfPlant plant = fit_frf_plant(std::move(measurement), read_fit_options(node));
-  plant.source = type;
+  MeasuredModel measured;
+  measured.measurement = io_data ? read_io_data(node) : read_frf(node);
+  measured.options = read_fit_options(node);
+  measured.source = type;
+  return measured;
+}
+
+MeasuredPlantInput read_measured_plant(const json& plant) {
+  const JsonNode node(plant, "");
+  node.expect_object({"name", "model"});
+  MeasuredPlantInput input;
+  if (const auto name = node.optional("name")) input.name = name->string(kMaxNameLength);
+  const JsonNode model = node.required("model");
+  try {
+    input.model = read_measured_model(model.value());
+  } catch (const InvalidInput& error) {
+    throw error.at("model");
+  }
+  return input;
+}
+
+std::size_t points_in_band(const FrfData& frf) {
+  if (!frf.band_hz) return frf.frequency_hz.size();
+  return static_cast<std::size_t>(
+      std::count_if(frf.frequency_hz.begin(), frf.frequency_hz.end(),
+                    [&](double f) { return f >= frf.band_hz->first && f <= frf.band_hz->second; }));
+}
+
+FrfPlant parse_frf_plant(const json& model) {
+  MeasuredModel measured = read_measured_model(model);
+  FrfPlant plant = fit_frf_plant(std::move(measured.measurement), measured.options);
+  plant.source = measured.source;
   return plant;
 }
 
@@ -194,6 +223,31 @@ json frf_to_json(const FrfData& frf) {
   if (frf.band_hz) object["band_hz"] = pair_to_json(*frf.band_hz);
   if (frf.sample_time_s) object["sample_time_s"] = *frf.sample_time_s;
   return object;
+}
+
+FrfData frf_from_json(const json& object) {
+  const JsonNode node(object, "");
+  node.expect_object(
+      {"frequency_hz", "real", "imag", "coherence", "weights", "band_hz", "sample_time_s"});
+  FrfData frf;
+  frf.frequency_hz = read_numbers(node.required("frequency_hz"), kMaxFrfPoints);
+  const std::size_t n = frf.frequency_hz.size();
+  const auto same_size = [&](const char* key, std::vector<double>& into, bool required) {
+    const auto child = required ? std::optional<JsonNode>(node.required(key)) : node.optional(key);
+    if (!child) return;
+    into = read_numbers(*child, kMaxFrfPoints);
+    if (into.size() != n) {
+      child->fail("has " + std::to_string(into.size()) + " entries, frequency_hz has " +
+                  std::to_string(n));
+    }
+  };
+  same_size("real", frf.real, true);
+  same_size("imag", frf.imag, true);
+  same_size("coherence", frf.coherence, false);
+  same_size("weights", frf.weights, false);
+  if (const auto band = node.optional("band_hz")) frf.band_hz = read_band(*band);
+  if (const auto ts = node.optional("sample_time_s")) frf.sample_time_s = ts->positive_number();
+  return frf;
 }
 
 json identified_plant_to_json(const std::string& name, const FrfPlant& plant,

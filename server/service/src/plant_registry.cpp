@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <mutex>
 
+#include "quell/codec/frf_codec.hpp"
 #include "quell/service/clock.hpp"
 
 namespace quell::service {
@@ -12,10 +13,18 @@ nlohmann::json record_to_json(const PlantEntry& entry) {
   nlohmann::json object = codec::plant_to_json(entry.record);
   object["id"] = entry.id;
   object["created_at"] = entry.created_at;
+  if (entry.measurement) object["fit"] = entry.measurement->fit;
   return object;
 }
 
 }  // namespace
+
+nlohmann::json PlantEntry::detail_json() const {
+  if (!measurement) return record_json;
+  nlohmann::json object = record_json;
+  object["measurement"] = codec::frf_to_json(measurement->frf);
+  return object;
+}
 
 void PlantRegistry::restore(const std::vector<nlohmann::json>& records,
                             std::vector<std::string>& warnings) {
@@ -29,6 +38,13 @@ void PlantRegistry::restore(const std::vector<nlohmann::json>& records,
       nlohmann::json plant = {{"model", stored.at("model")}};
       if (stored.contains("name")) plant["name"] = stored["name"];
       entry->record = codec::plant_from_json(plant);
+      // An identified plant comes back with its stored measurement and fit, not refitted.
+      if (stored.contains("measurement") && stored.contains("fit")) {
+        auto measurement = std::make_shared<PlantMeasurement>();
+        measurement->frf = codec::frf_from_json(stored["measurement"]);
+        measurement->fit = stored["fit"];
+        entry->measurement = std::move(measurement);
+      }
       entry->record_json = record_to_json(*entry);
       plants_[entry->id] = std::move(entry);
     } catch (const std::exception& error) {
@@ -38,15 +54,17 @@ void PlantRegistry::restore(const std::vector<nlohmann::json>& records,
   }
 }
 
-std::shared_ptr<const PlantEntry> PlantRegistry::add(codec::PlantRecord record,
-                                                     std::optional<std::string> id) {
+std::shared_ptr<const PlantEntry> PlantRegistry::add(
+    codec::PlantRecord record, std::optional<std::string> id,
+    std::shared_ptr<const PlantMeasurement> measurement) {
   auto entry = std::make_shared<PlantEntry>();
   entry->id = id ? *id : new_id();
   entry->created_ms = now_unix_ms();
   entry->created_at = iso8601_utc(entry->created_ms);
   entry->record = std::move(record);
+  entry->measurement = std::move(measurement);
   entry->record_json = record_to_json(*entry);
-  nlohmann::json stored = entry->record_json;
+  nlohmann::json stored = entry->detail_json();
   stored["created_ms"] = entry->created_ms;
   // Disk first: a plant the client was told about (201) must survive a crash.
   store_.put_plant(entry->id, stored);

@@ -1,27 +1,171 @@
-// /api/v1/plants: C1 plants stored for use by id in jobs.
+// /api/v1/plants: C1 plants stored for use by id in jobs. Measured plants ("frf", "io_data",
+// or an FRF as CSV text) are fitted here, on the handler thread (not the I/O thread): the fit
+// is bounded by ServiceLimits::max_fit_points / max_fit_work (tens of ms for the usual few
+// hundred points, ~1 s at the bound), and the client waits for its 201 with the fitted modes
+// anyway, so the job queue would only add a poll and a second kind of job.
+#include <cctype>
+#include <charconv>
+#include <cmath>
+#include <memory>
+#include <string_view>
+#include <utility>
+
+#include "quell/codec/frf_codec.hpp"
 #include "quell/codec/json_codec.hpp"
+#include "quell/codec/limits.hpp"
 #include "quell/error.hpp"
 #include "quell/service/frequency_response.hpp"
 #include "routes.hpp"
 
 namespace quell::service::routes {
+namespace {
 
 using nlohmann::json;
 
-HttpResponse post_plant(const Context& context, const HttpRequest& request) {
+HttpResponse created(const std::shared_ptr<const PlantEntry>& entry) {
+  HttpResponse response = json_response(201, entry->record_json);
+  response.headers.emplace_back("Location", "/api/v1/plants/" + entry->id);
+  return response;
+}
+
+// Validates, bounds, fits and stores a measured plant. `prefix` is where the model's fields
+// live in the request ("model." for JSON, "" for CSV, whose model fields are query parameters).
+HttpResponse store_measured(const Context& context, std::string name, codec::MeasuredModel input,
+                            const std::string& prefix) {
+  codec::FrfPlant plant;
+  try {
+    try {
+      validate(input.measurement, input.options);
+    } catch (const InvalidInput& error) {
+      throw prefix.empty() ? error : error.at(prefix.substr(0, prefix.size() - 1));
+    }
+    const ServiceLimits& limits = context.config.limits;
+    const std::size_t points = codec::points_in_band(input.measurement);
+    if (points > limits.max_fit_points) {
+      throw InvalidInput(prefix + (input.source == "io_data" ? "segment_length" : "frequency_hz"),
+                         std::to_string(points) + " points to fit, more than this service's " +
+                             std::to_string(limits.max_fit_points) +
+                             " (narrow band_hz or thin the measurement)");
+    }
+    const auto modes = static_cast<std::size_t>(input.options.modes);
+    if (points * modes * modes > limits.max_fit_work) {
+      throw InvalidInput(prefix + "modes",
+                         "fitting " + std::to_string(modes) + " modes to " +
+                             std::to_string(points) +
+                             " points is more than this service does "
+                             "per request (points x modes^2 <= " +
+                             std::to_string(limits.max_fit_work) +
+                             "): fewer modes, a narrower band_hz or fewer points");
+    }
+    plant = codec::fit_frf_plant(std::move(input.measurement), input.options);
+    plant.source = input.source;
+  } catch (const std::exception& invalid_plant) {
+    return invalid("invalid_field", invalid_plant);
+  }
+  codec::PlantRecord record;
+  record.name = std::move(name);
+  record.model = plant.fitted;
+  auto measurement = std::make_shared<PlantMeasurement>();
+  measurement->fit = codec::fit_quality_to_json(plant);
+  measurement->frf = std::move(plant.measurement);
+  return created(context.plants.add(std::move(record), std::nullopt, std::move(measurement)));
+}
+
+bool query_flag(const Target& target, const std::string& key) {
+  const auto found = target.query.find(key);
+  if (found == target.query.end()) return false;
+  if (found->second == "true" || found->second == "1" || found->second.empty()) return true;
+  if (found->second == "false" || found->second == "0") return false;
+  throw InvalidInput(key, "expected true or false, got '" + found->second + "'");
+}
+
+// POST /plants with Content-Type text/csv: the FRF as CSV text, the rest as query parameters
+// name, modes (required), band_hz=LOW,HIGH, unity_dc_gain, columns=real_imag|magnitude_phase.
+HttpResponse post_plant_csv(const Context& context, const HttpRequest& request,
+                            const Target& target) {
+  codec::MeasuredModel input;
+  std::string name;
+  try {
+    const auto named = target.query.find("name");
+    if (named != target.query.end()) {
+      if (named->second.size() > codec::kMaxNameLength) {
+        throw InvalidInput("name",
+                           "longer than " + std::to_string(codec::kMaxNameLength) + " characters");
+      }
+      name = named->second;
+    }
+    if (target.query.find("modes") == target.query.end()) {
+      throw InvalidInput("modes", "missing: the number of modes to fit (query ?modes=N)");
+    }
+    input.options.modes = static_cast<int>(query_size(target, "modes", 0, 1, kMaxFitModes));
+    input.options.unity_dc_gain = query_flag(target, "unity_dc_gain");
+    codec::CsvColumns columns = codec::CsvColumns::kAuto;
+    if (const auto kind = target.query.find("columns"); kind != target.query.end()) {
+      if (kind->second == "real_imag") {
+        columns = codec::CsvColumns::kRealImag;
+      } else if (kind->second == "magnitude_phase") {
+        columns = codec::CsvColumns::kMagnitudePhase;
+      } else if (kind->second != "auto") {
+        throw InvalidInput(
+            "columns", "expected auto, real_imag or magnitude_phase, got '" + kind->second + "'");
+      }
+    }
+    input.measurement = codec::frf_from_csv(request.body, columns);
+    if (const auto band = target.query.find("band_hz"); band != target.query.end()) {
+      const std::string& text = band->second;
+      const auto comma = text.find(',');
+      double low = 0, high = 0;
+      const auto parse = [&](std::string_view part, double& value) {
+        const auto [end, error] = std::from_chars(part.data(), part.data() + part.size(), value);
+        return error == std::errc{} && end == part.data() + part.size() && std::isfinite(value) &&
+               value >= 0;
+      };
+      if (comma == std::string::npos || !parse(std::string_view(text).substr(0, comma), low) ||
+          !parse(std::string_view(text).substr(comma + 1), high)) {
+        throw InvalidInput("band_hz", "expected LOW,HIGH in Hz (numbers >= 0), got '" + text + "'");
+      }
+      input.measurement.band_hz = {{low, high}};
+    }
+    input.source = "frf";
+  } catch (const std::exception& invalid_csv) {
+    return invalid("invalid_field", invalid_csv);
+  }
+  return store_measured(context, std::move(name), std::move(input), "");
+}
+
+}  // namespace
+
+bool is_csv_media_type(std::optional<std::string_view> content_type) {
+  if (!content_type) return false;
+  std::string type(content_type->substr(0, content_type->find(';')));
+  for (char& c : type) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  while (!type.empty() && type.back() == ' ') type.pop_back();
+  return type == "text/csv";
+}
+
+HttpResponse post_plant(const Context& context, const HttpRequest& request, const Target& target) {
+  if (is_csv_media_type(request.header("content-type"))) {
+    return post_plant_csv(context, request, target);
+  }
   HttpResponse error;
   const auto body = parse_body(request, error);
   if (!body) return error;
+  if (body->is_object() && body->contains("model") && codec::is_measured_model((*body)["model"])) {
+    codec::MeasuredPlantInput input;
+    try {
+      input = codec::read_measured_plant(*body);
+    } catch (const std::exception& invalid_plant) {
+      return invalid("invalid_field", invalid_plant);
+    }
+    return store_measured(context, std::move(input.name), std::move(input.model), "model.");
+  }
   codec::PlantRecord record;
   try {
     record = codec::plant_from_json(*body);
   } catch (const std::exception& invalid_plant) {
     return invalid("invalid_field", invalid_plant);
   }
-  const auto entry = context.plants.add(std::move(record));
-  HttpResponse response = json_response(201, entry->record_json);
-  response.headers.emplace_back("Location", "/api/v1/plants/" + entry->id);
-  return response;
+  return created(context.plants.add(std::move(record)));
 }
 
 HttpResponse list_plants(const Context& context) {
@@ -33,7 +177,7 @@ HttpResponse list_plants(const Context& context) {
 HttpResponse get_plant(const Context& context, const std::string& id) {
   const auto entry = context.plants.find(id);
   if (!entry) return not_found("plant", id);
-  return json_response(200, entry->record_json);
+  return json_response(200, entry->detail_json());
 }
 
 HttpResponse delete_plant(const Context& context, const std::string& id) {
@@ -52,10 +196,15 @@ HttpResponse get_frequency_response(const Context& context, const std::string& i
   try {
     const double f_min = query_number(target, "f_min", 1.0);
     const double f_max = query_number(target, "f_max", 1000.0);
+    const std::size_t max_points = context.config.limits.max_frequency_points;
     const std::size_t points =
-        query_size(target, "points", context.config.limits.default_frequency_points, 2,
-                   context.config.limits.max_frequency_points);
+        query_size(target, "points", context.config.limits.default_frequency_points, 2, max_points);
     json body = frequency_response_json(entry->record.model, f_min, f_max, points);
+    if (entry->measurement) {
+      body["measurement"] =
+          measurement_response_json(entry->measurement->frf, body, f_min, f_max, max_points);
+      body["fit"] = entry->measurement->fit;
+    }
     body["id"] = id;
     return json_response(200, body);
   } catch (const InvalidInput& error) {

@@ -2,7 +2,9 @@
 #pragma once
 
 #include <cstddef>
+#include <optional>
 #include <string>
+#include <string_view>
 
 #include "quell/service/http_message.hpp"
 #include "quell/service/job_manager.hpp"
@@ -19,7 +21,10 @@ struct Context {
 };
 
 // plant_routes.cpp
-HttpResponse post_plant(const Context& context, const HttpRequest& request);
+/// JSON C1 plant (measured types fitted) or, with Content-Type text/csv, an FRF as CSV text.
+HttpResponse post_plant(const Context& context, const HttpRequest& request, const Target& target);
+/// True for Content-Type text/csv (parameters ignored).
+bool is_csv_media_type(std::optional<std::string_view> content_type);
 HttpResponse list_plants(const Context& context);
 HttpResponse get_plant(const Context& context, const std::string& id);
 HttpResponse delete_plant(const Context& context, const std::string& id);

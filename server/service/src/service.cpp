@@ -210,9 +210,14 @@ HttpResponse Service::route(const HttpRequest& request) {
       }
     }
     if (method == "POST") {
-      if (!is_json_media_type(request.header("content-type"))) {
+      // POST /plants also takes a measured FRF as CSV text.
+      const bool csv_allowed = match.route == "/api/v1/plants";
+      if (!is_json_media_type(request.header("content-type")) &&
+          !(csv_allowed && routes::is_csv_media_type(request.header("content-type")))) {
         return error_response(415, "unsupported_media_type", "",
-                              "the body must be JSON (Content-Type: application/json)");
+                              csv_allowed ? "the body must be JSON (Content-Type: "
+                                            "application/json) or an FRF as text/csv"
+                                          : "the body must be JSON (Content-Type: application/json)");
       }
       if (request.body.size() > config_.limits.max_body_bytes) {
         return error_response(
@@ -228,7 +233,8 @@ HttpResponse Service::route(const HttpRequest& request) {
     if (route == "/api/v1/health") return health();
     if (route == "/api/v1/metrics") return metrics();
     if (route == "/api/v1/plants") {
-      return method == "POST" ? routes::post_plant(context, request) : routes::list_plants(context);
+      return method == "POST" ? routes::post_plant(context, request, target)
+                              : routes::list_plants(context);
     }
     if (route == "/api/v1/plants/{id}") {
       return method == "GET" ? routes::get_plant(context, r[1])

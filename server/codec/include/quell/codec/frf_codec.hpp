@@ -41,6 +41,29 @@ struct FrfPlant {
 /// True for a model object of type "frf" or "io_data" (anything else: false, no checks).
 bool is_measured_model(const nlohmann::json& model);
 
+/// A measured model read (for "io_data": H1-estimated) but not yet fitted, so that a caller
+/// can bound the fit's cost first (POST /plants).
+struct MeasuredModel {
+  FrfData measurement;
+  FitOptions options;
+  std::string source;  ///< "frf" or "io_data"
+};
+
+/// Reads a "frf" or "io_data" model object (no fit; quell::validate not yet applied). Throws
+/// InvalidInput.
+MeasuredModel read_measured_model(const nlohmann::json& model);
+
+/// A C1 plant object {"name"?, "model": measured} read as plant_from_json reads one, without
+/// the fit. Field paths relative to the plant ("model.frequency_hz[3]", "name").
+struct MeasuredPlantInput {
+  std::string name;  ///< empty when not given
+  MeasuredModel model;
+};
+MeasuredPlantInput read_measured_plant(const nlohmann::json& plant);
+
+/// Points of `frf` inside its band_hz (all points without one): what a fit works on.
+std::size_t points_in_band(const FrfData& frf);
+
 /// Reads, validates and fits a "frf" or "io_data" model object. Throws InvalidInput.
 FrfPlant parse_frf_plant(const nlohmann::json& model);
 
@@ -55,6 +78,10 @@ nlohmann::json fit_quality_to_json(const FrfPlant& plant);
 
 /// FrfData -> {"frequency_hz", "real", "imag", "coherence"?, "weights"?, "sample_time_s"?}.
 nlohmann::json frf_to_json(const FrfData& frf);
+
+/// frf_to_json's object back to FrfData (a stored measurement). Throws InvalidInput naming
+/// the field for wrong types or mismatched sizes; does not apply quell::validate.
+FrfData frf_from_json(const nlohmann::json& object);
 
 /// What quell identify prints: a C1 plant object {"name"?, "model": {"type": "modal", ...},
 /// "fit": fit_quality_to_json}, plus "measurement": frf_to_json when asked. The output is a

@@ -12,16 +12,29 @@
 #include <nlohmann/json.hpp>
 
 #include "quell/codec/json_codec.hpp"
+#include "quell/identify.hpp"
 #include "quell/store/store.hpp"
 
 namespace quell::service {
+
+/// What a plant identified from a measurement (C1 "frf", "io_data") keeps beside its fitted
+/// modal model: the measurement and the fit's quality, both as stored (never refitted).
+struct PlantMeasurement {
+  FrfData frf;         ///< as given ("frf") or the H1 estimate with coherence ("io_data")
+  nlohmann::json fit;  ///< codec::fit_quality_to_json: relative_rms_error, per_mode, ...
+};
 
 struct PlantEntry {
   std::string id;
   std::string created_at;  ///< ISO 8601 UTC
   std::int64_t created_ms = 0;
-  codec::PlantRecord record;   ///< name and validated model
-  nlohmann::json record_json;  ///< {"id", "created_at", "name"?, "model"}: what GET returns
+  codec::PlantRecord record;  ///< name and validated model (the fitted one when identified)
+  /// {"id", "created_at", "name"?, "model", "fit"?}: what POST and GET /plants return
+  nlohmann::json record_json;
+  std::shared_ptr<const PlantMeasurement> measurement;  ///< null unless identified
+
+  /// GET /plants/{id}: record_json plus "measurement" (codec::frf_to_json) when identified.
+  nlohmann::json detail_json() const;
 };
 
 class PlantRegistry {
@@ -35,7 +48,8 @@ class PlantRegistry {
   /// Stores a validated plant under a new id (or `id` when given, replacing an existing one).
   /// Written to disk before it becomes visible.
   std::shared_ptr<const PlantEntry> add(codec::PlantRecord record,
-                                        std::optional<std::string> id = std::nullopt);
+                                        std::optional<std::string> id = std::nullopt,
+                                        std::shared_ptr<const PlantMeasurement> measurement = {});
 
   std::shared_ptr<const PlantEntry> find(const std::string& id) const;
   /// Oldest first.
