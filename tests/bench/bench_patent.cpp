@@ -50,9 +50,10 @@ void check(bool ok, const std::string& what, const std::string& source) {
   if (!ok) ++failures;
 }
 
-std::string fmt(const char* f, double a, double b = 0, double c = 0) {
+template <class... Args>
+std::string fmt(const char* f, Args... args) {
   char buf[256];
-  std::snprintf(buf, sizeof buf, f, a, b, c);
+  std::snprintf(buf, sizeof buf, f, args...);
   return buf;
 }
 
@@ -368,7 +369,7 @@ void run_checks(const CompensationJob& seed, const std::vector<Outcome>& t1a,
   const Outcome& fbs = t1a[t1a.size() - 2];
   for (int a = 0; a < 2; ++a)
     check(fbs.ok && none.axes[a].rms_error >= 100 * fbs.axes[a].rms_error,
-          fmt("axis %.0f: FBS full reduces RMS %.0f×, at least 100×", a,
+          fmt("axis %s: FBS full reduces RMS %.0f×, at least 100×", seed.axes[a].name.c_str(),
               none.axes[a].rms_error / fbs.axes[a].rms_error),
           "README 'Results on the seed' (176× X, 375× Y, 213× contour)");
   check(
@@ -378,8 +379,9 @@ void run_checks(const CompensationJob& seed, const std::vector<Outcome>& t1a,
   // Every baseline tracks worse than FBS on the exact model.
   for (std::size_t i = 1; i + 2 < t1a.size(); ++i)
     check(t1a[i].contour_rms > fbs.contour_rms,
-          fmt("baseline %.0f of table 1a: contour RMS %.3g > FBS %.3g mm", double(i),
-              t1a[i].contour_rms, fbs.contour_rms),
+          fmt("table 1a %s: contour RMS %.3g mm > FBS %.3g mm",
+              quell::bench::standard_methods(kLimited)[i].name.c_str(), t1a[i].contour_rms,
+              fbs.contour_rms),
           "compare_test AllBaselinesOnTheSmallSeedJobTrackWorseThanFbs (same claim)");
   // Limits hold for FBS on both paths.
   for (const auto* t : {&t1a, &t1b})
@@ -394,7 +396,8 @@ void run_checks(const CompensationJob& seed, const std::vector<Outcome>& t1a,
   for (int a = 0; a < 2; ++a) {
     const double full = t2.first.o.axes[a].rms_error, lim = t2.second.o.axes[a].rms_error;
     check(t2.second.o.ok && std::abs(lim - full) <= 0.02 * full,
-          fmt("axis %.0f: limited RMS %.4g within 2 %% of full %.4g", a, lim, full),
+          fmt("axis %s: limited RMS %.4g within 2 %% of full %.4g", seed.axes[a].name.c_str(), lim,
+              full),
           "patent Table 2 (identical errors); README 'Benchmarks' (within 0.6 %)");
   }
   // Every scaling case ran, or the core refused it with its clear ill-conditioning error (knot

@@ -74,8 +74,11 @@ Outcome run_method(const Method& method, const CompensationJob& model_job,
           out.commands.push_back(
               apply_shaper(shaper_for_plant(method.shaper, model), desired[a], ts));
           break;
-        default:
+        case Method::Kind::kZpetc:
           out.commands.push_back(zpetc_command(discretize_zoh(model, ts), desired[a]));
+          break;
+        case Method::Kind::kFbs:
+          break;  // handled above
       }
     }
     out.command_cpu_ms = process_cpu_ms() - start;
