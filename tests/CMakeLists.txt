@@ -7,6 +7,7 @@ set(QUELL_TEST_DATA_DIR ${CMAKE_CURRENT_SOURCE_DIR}/data)
 set(QUELL_REFERENCE_DIR ${CMAKE_CURRENT_SOURCE_DIR}/reference)
 set(QUELL_SHARED_DIR ${PROJECT_SOURCE_DIR}/../shared)
 
+add_subdirectory(support)
 add_subdirectory(core)
 if(QUELL_BUILD_SERVER AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/server/CMakeLists.txt)
   add_subdirectory(server)

@@ -8,7 +8,7 @@ add_executable(quell_dds_tests
   stream_test.cpp
   errors_test.cpp)
 target_include_directories(quell_dds_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../integration)
-target_link_libraries(quell_dds_tests PRIVATE quell::dds quell::http_client
+target_link_libraries(quell_dds_tests PRIVATE quell::dds quell::http_client quell_test_support
   nlohmann_json::nlohmann_json GTest::gmock GTest::gtest_main quell_warnings)
 target_compile_definitions(quell_dds_tests PRIVATE
   QUELL_CLI_PATH="$<TARGET_FILE:quell>"

@@ -9,19 +9,10 @@
 #include <nlohmann/json.hpp>
 
 #include "quell/dds/controller.hpp"
+#include "run_program.hpp"
 #include "server_process.hpp"
 
 namespace quell::testing {
-
-struct ProgramRun {
-  int exit_code = -1;  ///< -1: did not finish in time (killed)
-  std::string out;
-  std::string err;
-};
-
-/// Runs `program args...` to completion (killed after `timeout`).
-ProgramRun run_program(const std::string& program, const std::vector<std::string>& args,
-                       std::chrono::seconds timeout = std::chrono::seconds(60));
 
 /// The loopback-only participant of proto/quell_qos.xml on `domain`.
 dds::DdsConfig controller_config(int domain);

@@ -1,7 +1,4 @@
 // The quell program as a user runs it: spawned as a process, exit codes and output checked.
-#include <fcntl.h>
-#include <spawn.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <filesystem>
@@ -14,7 +11,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-extern char** environ;
+#include "run_program.hpp"
 
 namespace {
 
@@ -26,11 +23,7 @@ using ::testing::StartsWith;
 const fs::path kServerData = QUELL_SERVER_TEST_DATA_DIR;
 const fs::path kSharedData = QUELL_TEST_DATA_DIR;
 
-struct ProcessOutput {
-  int exit_code = -1;
-  std::string out;
-  std::string err;
-};
+using ProcessOutput = quell::testing::ProgramRun;
 
 std::string read_file(const fs::path& path) {
   std::ifstream file(path, std::ios::binary);
@@ -54,34 +47,7 @@ class CliTest : public ::testing::Test {
   // Runs `quell args...` with standard input from `stdin_path` (or /dev/null).
   ProcessOutput quell(const std::vector<std::string>& args,
                       const fs::path& stdin_path = "/dev/null") {
-    const fs::path out_path = dir_ / "stdout";
-    const fs::path err_path = dir_ / "stderr";
-    posix_spawn_file_actions_t actions;
-    posix_spawn_file_actions_init(&actions);
-    posix_spawn_file_actions_addopen(&actions, 0, stdin_path.c_str(), O_RDONLY, 0);
-    posix_spawn_file_actions_addopen(&actions, 1, out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC,
-                                     0644);
-    posix_spawn_file_actions_addopen(&actions, 2, err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC,
-                                     0644);
-    std::vector<std::string> words{QUELL_CLI_PATH};
-    words.insert(words.end(), args.begin(), args.end());
-    std::vector<char*> argv;
-    for (std::string& word : words) argv.push_back(word.data());
-    argv.push_back(nullptr);
-    pid_t pid = 0;
-    const int spawned = posix_spawn(&pid, QUELL_CLI_PATH, &actions, nullptr, argv.data(), environ);
-    posix_spawn_file_actions_destroy(&actions);
-    ProcessOutput run;
-    if (spawned != 0) {
-      ADD_FAILURE() << "cannot spawn " << QUELL_CLI_PATH;
-      return run;
-    }
-    int status = 0;
-    waitpid(pid, &status, 0);
-    run.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-    run.out = read_file(out_path);
-    run.err = read_file(err_path);
-    return run;
+    return quell::testing::run_program(QUELL_CLI_PATH, args, stdin_path.string());
   }
 
   fs::path write(const std::string& name, const std::string& text) {
