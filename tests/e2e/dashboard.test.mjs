@@ -251,6 +251,44 @@ test('submit a job through the form, watch its progress, land on its plots', asy
   await shot('jobs-list.png');
 });
 
+// Before the cancel test: its blocker keeps the one worker busy for a while after the cancel.
+test('a job compared with baselines shows them beside FBS, per axis', async () => {
+  await page.goto(`${base}/#/new`);
+  await page.click('#load-example');
+  await page.locator('#trajectory-info', { hasText: '1001 samples' }).waitFor();
+  await page.fill('#f-spline-control-points', '51'); // the patent's setting (the default, 6 here, is coarse)
+  await page.check('#compare-all');
+  for (const key of ['zv', 'mzv', 'zvd', 'ei', '2hei', '3hei', 'zpetc']) assert.ok(await page.isChecked(`#compare-${key}`), key);
+  await page.click('#submit-job');
+  await page.waitForURL(/#\/jobs\/[0-9a-zA-Z-]+$/);
+  const id = decodeURIComponent(page.url().split('#/jobs/')[1]);
+  await page.locator('#baselines').waitFor({ timeout: 90000 });
+  const result = await api('GET', `/jobs/${id}/result`);
+  assert.equal(result.status, 'succeeded');
+  for (const axis of result.axes) {
+    const m = axis.metrics;
+    const want = {
+      fbs: [m.rms_error, m.max_error, m.command_peak.velocity, m.command_peak.acceleration, m.command_peak.jerk],
+      ...Object.fromEntries(Object.entries(axis.baselines).map(([k, b]) => [k, [b.rms_error, b.max_error, b.command_peak.velocity, b.command_peak.acceleration, b.command_peak.jerk]])),
+    };
+    assert.deepEqual(Object.keys(axis.baselines).sort(), ['2hei', '3hei', 'ei', 'mzv', 'zpetc', 'zv', 'zvd']);
+    const table = page.locator(`[data-baselines-axis="${axis.name}"]`);
+    const shownMethods = await table.locator('tbody tr').evaluateAll((trs) => trs.map((tr) => tr.dataset.method));
+    assert.deepEqual(shownMethods, ['fbs', 'zv', 'mzv', 'zvd', 'ei', '2hei', '3hei', 'zpetc', 'uncompensated']);
+    for (const [method, values] of Object.entries(want)) {
+      const cells = await table.locator(`tr[data-method="${method}"] td[data-value]`).evaluateAll((tds) => tds.map((td) => [Number(td.dataset.value), td.innerText]));
+      assert.deepEqual(cells.map((c) => c[0]), values, `axis ${axis.name}, ${method}: values`);
+      // Shown in µm with 4 significant digits (errors) and as numbers (peaks).
+      for (const [i, [value, text]] of cells.entries()) {
+        const shownValue = Number(text.replace('µm', '').trim()) / (i < 2 ? 1000 : 1);
+        assert.ok(Math.abs(shownValue - value) <= 5e-4 * Math.abs(value), `axis ${axis.name}, ${method}, column ${i}: ${text} vs ${value}`);
+      }
+    }
+  }
+  await page.locator('#baselines').scrollIntoViewIfNeeded();
+  await shot('job-baselines.png');
+});
+
 test('cancel a waiting job from its page', async () => {
   // The service checks for cancellation between solver steps, so a running job may still
   // finish first; a job waiting behind the blocker is cancelled at once, deterministically.
@@ -315,4 +353,85 @@ test('an invalid setting shows the service\'s field error next to the field', as
   assert.equal(await page.locator('#f-spline-degree').getAttribute('aria-invalid'), 'true');
   assert.match(page.url(), /#\/new$/, 'stays on the form');
   await shot('validation-error.png', true);
+});
+
+// Eq. 1 of the patent, G(s) = sum (alpha + beta s) / (s^2 + 2 zeta w s + w^2) at s = j 2 pi f,
+// for the Table 1 plants of the seed job: the "measured" FRF the next test uploads.
+function eq1(modes, f) {
+  let re = 0;
+  let im = 0;
+  const s = 2 * Math.PI * f; // s = j*s
+  for (const m of modes) {
+    const w = 2 * Math.PI * m.frequency_hz;
+    // numerator a + j b s, denominator (w^2 - s^2) + j (2 zeta w s)
+    const [nr, ni] = [m.alpha, m.beta * s];
+    const [dr, di] = [w * w - s * s, 2 * m.damping_ratio * w * s];
+    const d = dr * dr + di * di;
+    re += (nr * dr + ni * di) / d;
+    im += (ni * dr - nr * di) / d;
+  }
+  return [re, im];
+}
+
+test('fit a measured FRF from a CSV upload and see it over the model', async () => {
+  // The form's bad upload is answered 400, which the browser logs: expected.
+  allowed.push((text, where) => /status of 400/.test(text) && where.includes('/api/v1/plants'));
+  const modes = seedPlants()[0].model.modes; // Table 1, X axis
+  const lines = ['frequency_hz,real,imag'];
+  for (let k = 0; k < 300; k++) {
+    const f = 2 * 100 ** (k / 299); // 2 .. 200 Hz, log-spaced
+    const [re, im] = eq1(modes, f);
+    lines.push(`${f},${re},${im}`);
+  }
+  const good = path.join(dataDir, 'stage-x-measured.csv');
+  fs.writeFileSync(good, `${lines.join('\n')}\n`);
+  const bad = path.join(dataDir, 'bad.csv');
+  fs.writeFileSync(bad, `${lines.slice(0, 10).join('\n')}\n${lines[5]}\n`); // frequency goes back
+
+  await page.goto(`${base}/#/plants`);
+  await page.locator('#frf-csv-file').setInputFiles(bad);
+  await page.fill('#frf-modes', '2');
+  await page.click('#frf-submit');
+  await page.locator('#frf-error', { hasText: /line 11/ }).waitFor();
+  assert.match(await page.locator('#frf-error').innerText(), /increase strictly/);
+  const before = await api('GET', '/plants');
+
+  await page.locator('#frf-csv-file').setInputFiles(good);
+  assert.equal(await page.inputValue('#frf-name'), 'bad', 'the name came from the first file');
+  await page.fill('#frf-name', 'stage-x-measured');
+  await page.fill('#frf-modes', '4');
+  await page.click('#frf-submit');
+  await page.waitForURL(/#\/plants\/[0-9a-zA-Z_-]+$/);
+  const id = decodeURIComponent(page.url().split('#/plants/')[1]);
+  assert.equal((await api('GET', '/plants')).plants.length, before.plants.length + 1);
+  const plant = await api('GET', `/plants/${id}`);
+  assert.equal(plant.name, 'stage-x-measured');
+  assert.equal(plant.measurement.frequency_hz.length, 300);
+  // The fitted modes are Table 1's (no noise in the upload).
+  plant.model.modes.forEach((m, i) => assert.ok(Math.abs(m.frequency_hz - modes[i].frequency_hz) < 1e-3 * modes[i].frequency_hz, `mode ${i}: ${m.frequency_hz} Hz`));
+
+  await page.locator('[data-plot="bode-magnitude"] canvas').waitFor();
+  await page.locator('#fit-quality').waitFor();
+  await page.waitForTimeout(300);
+  // The measured points are on the magnitude and phase plots: one non-null value per point.
+  const overlay = await page.$$eval('[data-plot^="bode-"] .plot-body', (bodies) => bodies.map((b) => {
+    const u = b.uplot;
+    const count = (re) => { const i = u.series.findIndex((s) => re.test(s.label)); return i > 0 ? u.data[i].filter((v) => v !== null).length : 0; };
+    return { plot: b.closest('[data-plot]').dataset.plot, measured: count(/^measured/), model: count(/^model$/) };
+  }));
+  for (const o of overlay) {
+    assert.equal(o.measured, 300, `${o.plot}: measured points drawn`);
+    assert.equal(o.model, 400, `${o.plot}: model points drawn`);
+  }
+  const stats = await plotStats('#plant-detail');
+  for (const key of ['bode-magnitude', 'bode-phase']) assert.ok(stats.find((s) => s.plot === key).coloured > 100, `${key} shows data`);
+  // Fit quality as the service computed it: overall and per mode.
+  const cell = page.locator('[data-fit="relative_rms_error"] td.num');
+  assert.equal(Number(await cell.getAttribute('data-value')), plant.fit.relative_rms_error);
+  assert.match(await cell.innerText(), /^[0-9.e+-]+ %$/);
+  assert.ok(plant.fit.relative_rms_error < 1e-3, `noise-free upload fits closely: ${plant.fit.relative_rms_error}`);
+  assert.equal(await page.locator('#fit-modes tbody tr').count(), 4);
+  const perMode = await page.$$eval('#fit-modes td[data-value]', (tds) => tds.map((td) => Number(td.dataset.value)));
+  assert.deepEqual(perMode, plant.fit.per_mode.map((m) => m.relative_rms_error));
+  await shot('plant-frf-fit.png', true);
 });

@@ -14,9 +14,9 @@ export class ApiError extends Error {
   }
 }
 
-async function request(method, path, { body, accept = 'application/json', signal } = {}) {
+async function request(method, path, { body, accept = 'application/json', contentType = 'application/json', signal } = {}) {
   const headers = { Accept: accept };
-  if (body !== undefined) headers['Content-Type'] = 'application/json';
+  if (body !== undefined) headers['Content-Type'] = contentType;
   let response;
   try {
     response = await fetch(API + path, {
@@ -42,6 +42,8 @@ async function request(method, path, { body, accept = 'application/json', signal
 export const api = {
   get: (path, options) => request('GET', path, options),
   post: (path, body, options) => request('POST', path, { ...options, body }),
+  // A text body of another type, e.g. an FRF as text/csv for POST /plants.
+  postText: (path, text, contentType, options) => request('POST', path, { ...options, body: String(text), contentType }),
   del: (path, options) => request('DELETE', path, options),
 };
 

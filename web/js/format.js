@@ -40,6 +40,12 @@ export function microns(mm) {
   return `${num(mm * 1000, 4)} µm`;
 }
 
+// A ratio as a percentage with 3 significant digits ("0.812 %").
+export function percent(ratio) {
+  if (ratio === null || ratio === undefined || !Number.isFinite(ratio)) return '—';
+  return `${num(ratio * 100, 3)} %`;
+}
+
 export function factor(before, after) {
   if (!Number.isFinite(before) || !Number.isFinite(after) || after <= 0) return null;
   return before / after;

@@ -190,7 +190,9 @@ function observeWidth(container, u, height) {
 }
 
 /**
- * A line plot. `x` is the shared abscissa, `series` = [{label, values, color, dash, width}].
+ * A line plot. `x` is the shared abscissa, `series` = [{label, values, color, dash, width,
+ * markers, markerSize, line, spanGaps}] (markers: a dot per value; line: false for no line;
+ * spanGaps: join across null values, for a series sampled on part of a merged x).
  * Options: xLabel, yLabel, height, group (PlotGroup), limits [{value, label}], log (log x),
  * logY (log y), yRange [min, max] fixed.
  */
@@ -220,8 +222,10 @@ export function linePlot(container, { x, series, xLabel = 't [s]', yLabel = '', 
         stroke: s.color || COLORS.axes[i % COLORS.axes.length],
         width: s.width || 1.4,
         dash: s.dash,
-        points: { show: false },
-        spanGaps: false,
+        // markers: true draws each value as a dot (measured points); line: false drops the line.
+        points: s.markers ? { show: true, size: s.markerSize || 5, stroke: s.color, fill: s.color, width: 1 } : { show: false },
+        ...(s.line === false ? { paths: () => null } : {}),
+        spanGaps: Boolean(s.spanGaps),
         value: (u, v) => (v === null ? '—' : num(v, 4)),
       })),
     ],

@@ -154,6 +154,8 @@ async function renderResult(content, job, id, isStopped) {
   const missing = (what) => h('div', { class: 'plot-empty' }, `The service sent no ${what} series for this job.`);
 
   content.replaceChildren(metricsTable(result, limits));
+  const baselines = baselinesPanel(result);
+  if (baselines) content.append(baselines);
 
   // The XY path (first two axes) with the tracking and contour errors beside it.
   const errorStack = h('div', { class: 'stack' });
@@ -373,3 +375,45 @@ function metricsTable(result, limits) {
       h('tbody', {}, ...rows)));
 }
 
+const BASELINE_NAMES = { zv: 'ZV shaper', mzv: 'MZV shaper', zvd: 'ZVD shaper', ei: 'EI shaper', '2hei': '2-hump EI shaper', '3hei': '3-hump EI shaper', zpetc: 'ZPETC' };
+
+// The service's object keys come sorted by name; show shapers by robustness, then ZPETC.
+function baselineOrder(baselines) {
+  const known = Object.keys(BASELINE_NAMES).filter((k) => k in baselines);
+  return [...known, ...Object.keys(baselines).filter((k) => !(k in BASELINE_NAMES))];
+}
+
+// Job option "compare": per axis, FBS (the result's own metrics) beside each baseline the
+// service evaluated on the same axis (axes[].baselines), and the uncompensated command.
+function baselinesPanel(result) {
+  const axes = (result.axes || []).filter((a) => a.baselines && Object.keys(a.baselines).length);
+  if (!axes.length) return null;
+  const cell = (value, text, cls = '') => h('td', { class: `num ${cls}`, 'data-value': Number.isFinite(value) ? value : '' }, text);
+  const tables = axes.map((a) => {
+    const m = a.metrics || {};
+    const rows = [
+      { key: 'fbs', label: 'FBS (Quell)', rms: m.rms_error, max: m.max_error, peak: m.command_peak || {} },
+      ...baselineOrder(a.baselines).map((key) => {
+        const b = a.baselines[key];
+        return { key, label: BASELINE_NAMES[key] || key, rms: b.rms_error, max: b.max_error, peak: b.command_peak || {} };
+      }),
+      { key: 'uncompensated', label: 'uncompensated', rms: m.uncompensated_rms_error, max: m.uncompensated_max_error, peak: m.uncompensated_command_peak || {} },
+    ];
+    const best = Math.min(...rows.map((r) => (Number.isFinite(r.rms) ? r.rms : Infinity)));
+    return h('div', { class: 'baseline-axis', style: { overflowX: 'auto' } },
+      h('h3', {}, `Axis ${a.name}`),
+      h('table', { class: 'metrics', 'data-baselines-axis': a.name },
+        h('thead', {}, h('tr', {}, h('th', {}, 'Method'), ...['RMS error', 'Max error', 'Peak velocity', 'Peak acceleration', 'Peak jerk'].map((t) => h('th', { class: 'num' }, t)))),
+        h('tbody', {}, ...rows.map((r) => h('tr', { 'data-method': r.key, class: r.key === 'fbs' ? 'fbs' : '' },
+          h('td', {}, r.key === 'fbs' ? h('strong', {}, r.label) : r.label),
+          cell(r.rms, microns(r.rms), r.rms === best ? 'better' : ''),
+          cell(r.max, microns(r.max)),
+          cell(r.peak.velocity, num(r.peak.velocity)),
+          cell(r.peak.acceleration, num(r.peak.acceleration)),
+          cell(r.peak.jerk, num(r.peak.jerk)))))));
+  });
+  return h('div', { class: 'panel', id: 'baselines' },
+    h('div', { class: 'toolbar', style: { marginBottom: '6px' } }, h('h2', { style: { margin: 0 } }, 'Compared with the usual alternatives'),
+      h('span', { class: 'sub' }, 'the same trajectory and plant; input shapers per lightly damped mode and ZPETC (job option "compare"); the smallest RMS error in green; peaks of the command (mm/s, mm/s², mm/s³)')),
+    h('div', { class: 'stack' }, ...tables));
+}

@@ -20,6 +20,8 @@ const OTHER_FIELDS = [
   ['tracking_weights.acceleration', 'Acceleration weight', 0, 'tracking weight (Eq. 13)'],
   ['settle_s', 'Settle time [s]', 0, 'hold at the end, axis still after the move'],
 ];
+// C2 "compare": baselines evaluated on the same job after the FBS solve.
+const BASELINES = [['zv', 'ZV'], ['mzv', 'MZV'], ['zvd', 'ZVD'], ['ei', 'EI'], ['2hei', '2HEI'], ['3hei', '3HEI'], ['zpetc', 'ZPETC']];
 
 export async function render(root, params, context) {
   const fields = new Map(); // C2 field path -> {input, error}
@@ -158,6 +160,16 @@ export async function render(root, params, context) {
   const limitedBoxes = h('div', { class: 'form-row', style: { display: 'none' } }, windowBox, commitBox);
   lookMode.addEventListener('change', () => { limitedBoxes.style.display = lookMode.value === 'limited' ? '' : 'none'; });
 
+  // Baselines to compare with: one checkbox each, plus "all".
+  const compareBoxes = BASELINES.map(([key]) => h('input', { type: 'checkbox', id: `compare-${key}`, name: 'compare', value: key }));
+  const compareAll = h('input', { type: 'checkbox', id: 'compare-all', 'aria-label': 'Compare with every baseline' });
+  compareAll.addEventListener('change', () => { for (const box of compareBoxes) box.checked = compareAll.checked; });
+  const compareError = h('div', { class: 'field-error', role: 'alert', 'data-error-for': 'compare' });
+  fields.set('compare', { input: compareAll, error: compareError });
+  const compareSet = h('div', { class: 'form-row', id: 'compare-options', style: { gap: '4px 14px' } },
+    h('label', { for: 'compare-all' }, compareAll, ' all'),
+    ...BASELINES.map(([key, label], i) => h('label', { for: `compare-${key}` }, compareBoxes[i], ` ${label}`)));
+
   const limitsTable = (kind) => h('div', { class: 'form-row' }, ...LIMIT_FIELDS.map((q) => fieldBox(`limits.${kind}.${q}`, `${q} [${LIMIT_UNITS[q]}]`, '', null, { placeholder: 'none' })));
 
   function applyJobSettings(job) {
@@ -165,6 +177,10 @@ export async function render(root, params, context) {
     for (const [path] of SPLINE_FIELDS) set(path, get(job, path) ?? (path === 'spline.degree' ? 5 : ''));
     for (const kind of ['command', 'output']) for (const q of LIMIT_FIELDS) set(`limits.${kind}.${q}`, get(job, `limits.${kind}.${q}`) ?? '');
     for (const [path, , def] of OTHER_FIELDS) set(path, get(job, path) ?? def);
+    if (Array.isArray(job.compare)) {
+      for (const box of compareBoxes) box.checked = job.compare.includes(box.value);
+      compareAll.checked = compareBoxes.every((box) => box.checked);
+    }
     if (job.lookahead) {
       lookMode.value = job.lookahead.mode || 'full';
       lookMode.dispatchEvent(new Event('change'));
@@ -199,6 +215,8 @@ export async function render(root, params, context) {
       for (const k of ['knots', 'weights']) if (trajectory.job.spline[k]) job.spline[k] = trajectory.job.spline[k];
     }
     for (const kind of ['command', 'output']) for (const q of LIMIT_FIELDS) job.limits[kind][q] = value(`limits.${kind}.${q}`);
+    const compare = compareBoxes.filter((box) => box.checked).map((box) => box.value);
+    if (compare.length) job.compare = compare;
     return job;
   }
 
@@ -289,6 +307,9 @@ export async function render(root, params, context) {
           h('div', { class: 'form-row' }, ...OTHER_FIELDS.map(([p, l, d, hint]) => fieldBox(p, l, d, hint))),
           h('div', { class: 'form-row', style: { marginTop: '8px' } }, h('div', { class: 'field', style: { maxWidth: 'none' } }, h('label', { for: 'lookahead-mode' }, 'Look-ahead'), lookMode, lookError)),
           limitedBoxes),
+        h('fieldset', {}, h('legend', {}, '6 · Compare with baselines'),
+          h('div', { class: 'sub', style: { margin: '0 0 4px' } }, 'Input shapers and ZPETC on the same axes; their errors appear beside FBS in the result.'),
+          compareSet, compareError),
         formError,
         h('div', { class: 'toolbar' }, submitButton, h('span', { class: 'sub' }, 'The job is queued; you land on its page and see it progress.')))));
 
