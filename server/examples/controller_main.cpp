@@ -122,6 +122,10 @@ StreamOutcome run_stream(dds::Controller& controller, const std::vector<Axis>& a
     if (s == 0) {
       for (const Axis& axis : axes) segment.axes().push_back(axis.declaration);
       segment.options_json(options.options_json);
+      segment.lookahead().degree(static_cast<std::int32_t>(options.degree));
+      segment.lookahead().knot_spacing_samples(static_cast<std::int32_t>(options.knot_spacing_samples));
+      segment.lookahead().window_samples(static_cast<std::int32_t>(options.window_samples));
+      segment.lookahead().commit_samples(static_cast<std::int32_t>(options.commit_samples));
     }
     for (const Axis& axis : axes) {
       segment.samples().emplace_back(axis.desired.begin() + first,

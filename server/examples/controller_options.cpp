@@ -40,8 +40,12 @@ instead and writes the C3 result.
   --job FILE              C2 job whose axes (desired, plant) are sent.
   --request OUT.json      Request/reply: write the C3 result to OUT.json.
   --stream-id ID          Stream id (default quell-controller; with --streams K, ID-0..K-1).
-  --options JSON          Stream settings, e.g. '{"lookahead": {"mode": "limited",
-                          "window_samples": 2000, "commit_samples": 1000}}'.
+  --window N, --commit N  Limited look-ahead window W and commit length B, samples
+                          (default 2000 and 1000; W is the command's delay).
+  --knot-spacing N        Uniform knot spacing, samples (default 100).
+  --degree N              Spline degree (default 5).
+  --options JSON          Further stream settings as C2 JSON, e.g.
+                          '{"limits": {"command": {"velocity": 100, "acceleration": 8000}}}'.
   --segment-samples N     Samples per segment (default 100).
   --rate-hz R             Send samples at this rate (default 10000; 0: as fast as possible).
   --streams K             Run K streams of the same path at once (default 1).
@@ -76,6 +80,14 @@ ControllerOptions parse_controller_options(std::span<const std::string> args) {
       options.stream_id = value;
     } else if (name == "--options") {
       options.options_json = value;
+    } else if (name == "--window") {
+      options.window_samples = whole(name, value, 1, 10'000'000);
+    } else if (name == "--commit") {
+      options.commit_samples = whole(name, value, 1, 10'000'000);
+    } else if (name == "--knot-spacing") {
+      options.knot_spacing_samples = whole(name, value, 1, 10'000'000);
+    } else if (name == "--degree") {
+      options.degree = whole(name, value, 1, 9);
     } else if (name == "--segment-samples") {
       options.segment_samples = whole(name, value, 1, 1'000'000);
     } else if (name == "--rate-hz") {

@@ -23,6 +23,10 @@ struct ControllerOptions {
   std::filesystem::path stats_json;       ///< stream mode: latency statistics as JSON
   std::string stream_id = "quell-controller";
   std::string options_json;               ///< stream settings (TrajectorySegment.options_json)
+  long degree = 0;                        ///< typed look-ahead (0: the service's default)
+  long knot_spacing_samples = 0;
+  long window_samples = 0;
+  long commit_samples = 0;
   long segment_samples = 100;
   double rate_hz = 10'000;                ///< pacing of the samples; 0: as fast as possible
   int streams = 1;                        ///< concurrent streams of the same path

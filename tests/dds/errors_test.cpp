@@ -80,6 +80,19 @@ TEST_F(DdsSegmentErrors, EachMalformedClassGetsItsStatusAndTheStreamGoesOn) {
   EXPECT_EQ(reply.status(), "invalid");
   EXPECT_EQ(reply.error_field(), "options_json.spline.degree");
 
+  // Typed look-ahead settings: out of range for core, or given twice.
+  first = segment("s", 0);
+  first.lookahead().window_samples(10);
+  reply = exchange(first);
+  EXPECT_EQ(reply.status(), "invalid");
+  EXPECT_EQ(reply.error_field(), "lookahead.window_samples") << reply.message();
+  first = segment("s", 0);
+  first.lookahead().degree(3);
+  first.options_json(R"({"spline": {"degree": 5}})");
+  reply = exchange(first);
+  EXPECT_EQ(reply.status(), "invalid");
+  EXPECT_EQ(reply.error_field(), "lookahead.degree") << reply.message();
+
   // Now a good segment 0.
   reply = exchange(segment("s", 0));
   EXPECT_EQ(reply.status(), "ok") << reply.error_field() << ": " << reply.message();

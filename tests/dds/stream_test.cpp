@@ -58,7 +58,11 @@ std::vector<std::vector<double>> stream_job(dds::Controller& controller, const j
         declared.plant().push_back(dds::plant_from_c1(axis["plant"], ""));
         segment.axes().push_back(declared);
       }
-      segment.options_json(kStreamOptions);
+      // The same settings as kStreamOptions, typed.
+      segment.lookahead().degree(5);
+      segment.lookahead().knot_spacing_samples(200);
+      segment.lookahead().window_samples(2000);
+      segment.lookahead().commit_samples(1000);
     }
     const std::size_t count = std::min(segment_samples, total - first);
     for (const json& axis : job["axes"]) {
@@ -145,6 +149,8 @@ TEST(DdsStream, EightConcurrentStreamsGiveTheSameCommand) {
     });
   }
   for (std::thread& t : threads) t.join();
+  // The reference: the same stream's limited look-ahead through the CLI's batch solver is
+  // checked in SeedButterflyReproducesTheLimitedLookaheadCli; here the streams agree.
   for (std::size_t s = 0; s < results.size(); ++s) {
     ASSERT_EQ(results[s].size(), 2u);
     EXPECT_EQ(results[s][0].size(), 10001u) << s;

@@ -1,6 +1,7 @@
 #include "stream_session.hpp"
 
 #include <cmath>
+#include <type_traits>
 
 #include "quell/codec/limits.hpp"
 #include "quell/codec/stream_codec.hpp"
@@ -35,6 +36,36 @@ quell::PlantModel resolve_plant(const StreamAxis& axis, const std::string& field
   }
 }
 
+// The typed StreamLookahead over what options_json (or the defaults) gave; each value may
+// come from one place only.
+void apply_typed_lookahead(const StreamLookahead& typed, const nlohmann::json& options,
+                           StreamSettings& settings) {
+  const auto in_options = [&](const char* section, const char* key) {
+    return options.is_object() && options.contains(section) && options[section].is_object() &&
+           options[section].contains(key);
+  };
+  const auto take = [&](std::int32_t value, const char* name, const char* section,
+                        const char* key, long max, auto& target) {
+    if (value == 0) return;
+    const std::string field = std::string("lookahead.") + name;
+    if (in_options(section, key)) {
+      throw InvalidInput(field, std::string("is also given in options_json.") + section + "." + key);
+    }
+    if (value < 0 || value > max) {
+      throw InvalidInput(field, "must be in [1, " + std::to_string(max) + "], or 0 for the default");
+    }
+    target = static_cast<std::remove_reference_t<decltype(target)>>(value);
+  };
+  take(typed.degree(), "degree", "spline", "degree", static_cast<long>(codec::kMaxSplineDegree),
+       settings.degree);
+  take(typed.knot_spacing_samples(), "knot_spacing_samples", "spline", "knot_spacing_samples",
+       static_cast<long>(codec::kMaxSamplesPerAxis), settings.knot_spacing_samples);
+  take(typed.window_samples(), "window_samples", "lookahead", "window_samples",
+       static_cast<long>(codec::kMaxSamplesPerAxis), settings.window_samples);
+  take(typed.commit_samples(), "commit_samples", "lookahead", "commit_samples",
+       static_cast<long>(codec::kMaxSamplesPerAxis), settings.commit_samples);
+}
+
 }  // namespace
 
 CommandSegment StreamSession::answer(const TrajectorySegment& segment, std::string status) const {
@@ -63,8 +94,9 @@ void StreamSession::open(const TrajectorySegment& first, const codec::PlantResol
       throw error.at("options_json");
     }
   }
-  const StreamSettings settings =
+  StreamSettings settings =
       codec::stream_settings_from_json(options, first.sample_time_s(), "options_json");
+  apply_typed_lookahead(first.lookahead(), options, settings);
   std::vector<quell::PlantModel> models;
   for (std::size_t a = 0; a < first.axes().size(); ++a) {
     models.push_back(resolve_plant(first.axes()[a], indexed("axes", a), plants));
@@ -74,8 +106,14 @@ void StreamSession::open(const TrajectorySegment& first, const codec::PlantResol
     try {
       axes.emplace_back(models[a], settings);
     } catch (const InvalidInput& error) {
-      // Settings errors name StreamSettings members; plant errors name the model.
-      throw error.at(indexed("axes", a));
+      // Core names StreamSettings members (the typed lookahead's) or the plant's fields.
+      const std::string& field = error.field();
+      if (field == "window_samples" || field == "commit_samples" ||
+          field == "knot_spacing_samples" || field == "degree") {
+        throw InvalidInput("lookahead." + field, error.problem());
+      }
+      if (field == "sample_time_s") throw;
+      throw error.at(indexed("axes", a) + ".plant");
     }
   }
   sample_time_s_ = first.sample_time_s();
