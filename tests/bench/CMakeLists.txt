@@ -1,4 +1,5 @@
-# Benchmarks: built with the project, run by scripts/bench.sh; figures go into README.md.
+# Benchmarks: built with the project (build/release/tests/bench/), run by hand; figures go into
+# README.md with the machine they came from.
 find_package(benchmark 1.7 REQUIRED)
 add_executable(quell_bench_core bench_core.cpp)
 target_link_libraries(quell_bench_core PRIVATE quell::core benchmark::benchmark quell_warnings)
