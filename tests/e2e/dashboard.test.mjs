@@ -435,3 +435,45 @@ test('fit a measured FRF from a CSV upload and see it over the model', async () 
   assert.deepEqual(perMode, plant.fit.per_mode.map((m) => m.relative_rms_error));
   await shot('plant-frf-fit.png', true);
 });
+
+// One lightly damped mode (25 Hz, zeta 0.05, unity DC gain) driven by uniform noise, simulated
+// here (RK4, 20 steps per held input sample): an io_data plant whose H1 estimate has coherence.
+function ioDataPlant() {
+  const ts = 1e-3, w = 2 * Math.PI * 25, zeta = 0.05, n = 8192;
+  let state = 12345;
+  const random = () => { state = (state * 1103515245 + 12345) % 2147483648; return state / 2147483648 - 0.5; };
+  const input = [], output = [];
+  let x1 = 0, x2 = 0;
+  const f = (a, b, u) => [b, u - 2 * zeta * w * b - w * w * a];
+  for (let k = 0; k < n; k++) {
+    const u = random();
+    input.push(u);
+    output.push(w * w * x1);
+    const h = ts / 20;
+    for (let step = 0; step < 20; step++) {
+      const k1 = f(x1, x2, u), k2 = f(x1 + h / 2 * k1[0], x2 + h / 2 * k1[1], u);
+      const k3 = f(x1 + h / 2 * k2[0], x2 + h / 2 * k2[1], u), k4 = f(x1 + h * k3[0], x2 + h * k3[1], u);
+      x1 += h / 6 * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0]);
+      x2 += h / 6 * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1]);
+    }
+  }
+  return { name: 'shaker-test', model: { type: 'io_data', sample_time_s: ts, input, output, modes: 1 } };
+}
+
+test('an io_data plant shows its H1 estimate with coherence', async () => {
+  const created = await api('POST', '/plants', ioDataPlant());
+  assert.ok(Math.abs(created.model.modes[0].frequency_hz - 25) < 0.25, `fitted ${created.model.modes[0].frequency_hz} Hz`);
+  await page.goto(`${base}/#/plants/${created.id}`);
+  await page.locator('[data-plot="coherence"] canvas').waitFor();
+  await page.waitForTimeout(300);
+  const range = `f_min=${await page.inputValue('#f-min')}&f_max=${await page.inputValue('#f-max')}`;
+  const fr = await api('GET', `/plants/${created.id}/frequency_response?${range}&points=400`);
+  const coherence = await page.$eval('[data-plot="coherence"] .plot-body', (b) => b.uplot.data[1]);
+  assert.deepEqual(coherence, fr.measurement.coherence, 'the plotted coherence is the service\'s');
+  const stats = await plotStats('#plant-detail');
+  assert.ok(stats.find((s) => s.plot === 'coherence').coloured > 100, 'coherence plot shows data');
+  assert.match(await page.locator('[data-fit="coherence"]').innerText(), /\d/);
+  assert.match(await page.locator('#plant-detail .toolbar').innerText(), /H1 estimate/);
+  assert.match(await page.locator('#sampled-note').innerText(), /Ts = 1 ms/);
+  await shot('plant-io-data.png', true);
+});

@@ -209,6 +209,11 @@ function drawResponse(box, fr, model, plant) {
   if (measured) {
     magCard.append(h('div', { class: 'plot-note', id: 'measurement-note' },
       `${measured.points} measured point${measured.points === 1 ? '' : 's'} in this range${measured.decimated ? ` (every ${Math.ceil(measured.source_points / measured.points)}th of ${measured.source_points})` : ''}, over the fitted model.`));
+    if (Number.isFinite(measured.sample_time_s)) {
+      // The fit maps the sampled response back to continuous time (inverse ZOH); the plot does not.
+      phaseCard.append(h('div', { class: 'plot-note', id: 'sampled-note' },
+        `The measurement is of the sampled plant (zero-order hold, Ts = ${num(measured.sample_time_s * 1000)} ms); the model is the continuous one fitted to it, so the measured phase lags by the hold's half-sample delay, about ${num(180 * measured.sample_time_s, 3)}° per Hz.`));
+    }
   }
   const fit = plant.fit || fr.fit || null;
   box.replaceChildren(
