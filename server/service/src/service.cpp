@@ -215,9 +215,10 @@ HttpResponse Service::route(const HttpRequest& request) {
       if (!is_json_media_type(request.header("content-type")) &&
           !(csv_allowed && routes::is_csv_media_type(request.header("content-type")))) {
         return error_response(415, "unsupported_media_type", "",
-                              csv_allowed ? "the body must be JSON (Content-Type: "
-                                            "application/json) or an FRF as text/csv"
-                                          : "the body must be JSON (Content-Type: application/json)");
+                              csv_allowed
+                                  ? "the body must be JSON (Content-Type: "
+                                    "application/json) or an FRF as text/csv"
+                                  : "the body must be JSON (Content-Type: application/json)");
       }
       if (request.body.size() > config_.limits.max_body_bytes) {
         return error_response(

@@ -17,13 +17,13 @@ struct ServiceLimits {
   std::size_t max_plot_points = 200'000;         ///< largest plot max_points accepted
   std::size_t default_frequency_points = 400;    ///< frequency_response points when not given
   std::size_t max_frequency_points = 20'000;     ///< largest frequency_response points
+  std::size_t default_jobs_listed = 100;         ///< GET /jobs without limit
+  std::size_t max_jobs_listed = 10'000;          ///< GET /jobs?limit= upper bound
+  std::size_t result_cache_entries = 8;          ///< parsed results kept in memory
   /// One POST /plants fit runs on a handler thread; these bound it. Measured: 400 points with
   /// 4 modes ~20 ms, 20,000 x 10 (work 2e6) 1.3 s CPU; the cost grows with points x modes^2.
   std::size_t max_fit_points = 20'000;   ///< measured points in the band
   std::size_t max_fit_work = 2'000'000;  ///< points in the band x modes^2
-  std::size_t default_jobs_listed = 100;         ///< GET /jobs without limit
-  std::size_t max_jobs_listed = 10'000;          ///< GET /jobs?limit= upper bound
-  std::size_t result_cache_entries = 8;          ///< parsed results kept in memory
 };
 
 struct ServiceConfig {
