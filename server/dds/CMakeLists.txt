@@ -31,6 +31,8 @@ add_library(quell_dds
   src/front.cpp
   src/match_tracker.cpp
   src/participant.cpp
+  src/request_handler.cpp
+  src/stream_router.cpp
   src/stream_session.cpp
   src/controller.cpp)
 add_library(quell::dds ALIAS quell_dds)

@@ -1,0 +1,92 @@
+#include "request_handler.hpp"
+
+#include <memory>
+
+#include "quell/dds/convert.hpp"
+#include "quell/error.hpp"
+#include "quell/service/log.hpp"
+
+namespace quell::dds {
+
+using nlohmann::json;
+namespace rtps = eprosima::fastrtps::rtps;
+
+void RequestHandler::on_request(CompensationRequest request, const rtps::GuidPrefix_t& requester) {
+  auto shared = std::make_shared<CompensationRequest>(std::move(request));
+  thread_.post([this, shared, requester] { submit(std::move(*shared), requester); });
+}
+
+void RequestHandler::on_job_finished(const std::string& job_id) {
+  thread_.post([this, job_id] { answer(job_id); });
+}
+
+void RequestHandler::submit(CompensationRequest request, const rtps::GuidPrefix_t& requester) {
+  CompensationResult rejected;
+  rejected.request_id(request.request_id());
+  rejected.status("rejected");
+  rejected.sample_time_s(request.sample_time_s());
+  json body;
+  try {
+    body = request_to_c2(request);
+  } catch (const InvalidInput& error) {
+    rejected.error_code("invalid_field");
+    rejected.error_field(error.field());
+    rejected.error_message(error.problem());
+    results_.publish(rejected, requester, true, "request", rejected.request_id());
+    return;
+  }
+  const std::string request_id = request.request_id();
+  request = CompensationRequest();  // the samples now live in `body`
+
+  // The job's finish notice is handled on this same thread, after this function: the job is
+  // in pending_ by then however fast it runs.
+  const service::HttpResponse response = service_.submit_job(body);
+  if (response.status != 202) {
+    const json error = json::parse(response.body, nullptr, false);
+    const json detail = error.is_object() ? error.value("error", json::object()) : json::object();
+    rejected.error_code(detail.value("code", "internal"));
+    rejected.error_field(detail.value("field", ""));
+    rejected.error_message(detail.value("message", response.body));
+    service::log_line("info", {{"event", "dds_request_rejected"},
+                               {"request", request_id},
+                               {"code", rejected.error_code()},
+                               {"field", rejected.error_field()}});
+    results_.publish(rejected, requester, true, "request", request_id);
+    return;
+  }
+  const std::string job_id = json::parse(response.body).at("id").get<std::string>();
+  {
+    const std::lock_guard lock(mutex_);
+    pending_[job_id] = {request_id, requester};
+  }
+  service::log_line("info", {{"event", "dds_request"}, {"request", request_id}, {"job", job_id}});
+}
+
+void RequestHandler::answer(const std::string& job_id) {
+  Pending request;
+  {
+    const std::lock_guard lock(mutex_);
+    const auto found = pending_.find(job_id);
+    if (found == pending_.end()) return;  // a REST job
+    request = found->second;
+    pending_.erase(found);
+  }
+  CompensationResult result;
+  if (const auto c3 = service_.jobs().result(job_id)) {
+    result = result_from_c3(*c3, request.request_id);
+  } else {
+    // Cancelled, or failed before the solver ran: the job's view says why.
+    const json view = service_.jobs().view(job_id).value_or(json::object());
+    result.request_id(request.request_id);
+    result.job_id(job_id);
+    result.status(view.value("status", "failed"));
+    const json error = view.value("error", json::object());
+    if (error.is_object()) {
+      result.error_code(error.value("code", ""));
+      result.error_message(error.value("message", ""));
+    }
+  }
+  results_.publish(result, request.requester, true, "request", request.request_id);
+}
+
+}  // namespace quell::dds

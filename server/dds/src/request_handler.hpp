@@ -1,0 +1,47 @@
+// Request/reply: each CompensationRequest becomes a job of the service's queue (exactly as
+// POST /api/v1/jobs), and its CompensationResult is published when the job finishes.
+#pragma once
+
+#include <map>
+#include <mutex>
+#include <string>
+
+#include <fastdds/rtps/common/Guid.h>
+
+#include "quell.h"
+#include "quell/service/service.hpp"
+#include "reply_writer.hpp"
+#include "task_queue.hpp"
+
+namespace quell::dds {
+
+class RequestHandler {
+ public:
+  RequestHandler(service::Service& service, ReplyWriter& results)
+      : service_(service), results_(results) {}
+
+  /// Both hand the work to the handler's thread and return at once.
+  void on_request(CompensationRequest request,
+                  const eprosima::fastrtps::rtps::GuidPrefix_t& requester);
+  void on_job_finished(const std::string& job_id);
+
+  /// Runs nothing more (later calls are ignored) and joins the thread.
+  void stop() { thread_.stop(); }
+
+ private:
+  struct Pending {
+    std::string request_id;
+    eprosima::fastrtps::rtps::GuidPrefix_t requester;
+  };
+
+  void submit(CompensationRequest request, const eprosima::fastrtps::rtps::GuidPrefix_t& requester);
+  void answer(const std::string& job_id);
+
+  service::Service& service_;
+  ReplyWriter& results_;
+  std::mutex mutex_;
+  std::map<std::string, Pending> pending_;  ///< by job id
+  TaskQueue thread_;                        ///< last: joined first
+};
+
+}  // namespace quell::dds

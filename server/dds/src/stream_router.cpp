@@ -1,0 +1,144 @@
+#include "stream_router.hpp"
+
+#include "quell/service/log.hpp"
+
+namespace quell::dds {
+
+namespace rtps = eprosima::fastrtps::rtps;
+
+StreamRouter::StreamRouter(service::Service& service, ReplyWriter& commands,
+                           StreamRouterOptions options)
+    : service_(service), commands_(commands), options_(options) {
+  for (int i = 0; i < std::max(1, options_.threads); ++i) {
+    threads_.push_back(std::make_unique<TaskQueue>());
+  }
+  sweeper_ = std::thread([this] { sweep(); });
+}
+
+void StreamRouter::stop() {
+  stopping_ = true;
+  sweep_wake_.notify_all();
+  if (sweeper_.joinable()) sweeper_.join();
+  for (auto& thread : threads_) thread->stop();
+}
+
+std::size_t StreamRouter::open_streams() const {
+  const std::lock_guard lock(mutex_);
+  return streams_.size();
+}
+
+void StreamRouter::on_segment(TrajectorySegment segment, const rtps::GUID_t& writer) {
+  const std::string id = segment.stream_id();
+  std::shared_ptr<StreamSession> session;
+  TaskQueue* thread = nullptr;
+  bool first_reply = false;
+  {
+    const std::lock_guard lock(mutex_);
+    auto found = streams_.find(id);
+    if (found == streams_.end()) {
+      thread = threads_[next_thread_++ % threads_.size()].get();
+      if (segment.sequence_number() != 0 || streams_.size() >= options_.max_streams) {
+        auto shared = std::make_shared<TrajectorySegment>(std::move(segment));
+        thread->post([this, shared, writer] { refuse(*shared, writer); });
+        return;
+      }
+      found = streams_.emplace(id, Stream{std::make_shared<StreamSession>(id), thread, writer,
+                                          Clock::now(), false})
+                  .first;
+      service::log_line("info", {{"event", "stream_opened"}, {"stream", id}});
+    }
+    Stream& stream = found->second;
+    stream.last_segment = Clock::now();
+    session = stream.session;
+    thread = stream.thread;
+    first_reply = !stream.replied;
+    stream.replied = true;
+  }
+  auto shared = std::make_shared<TrajectorySegment>(std::move(segment));
+  thread->post([this, session, shared, writer, first_reply] {
+    process(session, *shared, writer, first_reply);
+  });
+}
+
+void StreamRouter::process(const std::shared_ptr<StreamSession>& session,
+                           const TrajectorySegment& segment, const rtps::GUID_t& writer,
+                           bool first_reply) {
+  CommandSegment reply = session->process(segment, service_.plants().resolver());
+  commands_.publish(reply, writer.guidPrefix, first_reply, "stream", reply.stream_id());
+  if (!session->ended()) return;
+  {
+    const std::lock_guard lock(mutex_);
+    const auto found = streams_.find(segment.stream_id());
+    if (found != streams_.end() && found->second.session == session) streams_.erase(found);
+  }
+  const std::size_t last = reply.commands().empty() ? 0 : reply.commands().front().size();
+  service::log_line("info", {{"event", "stream_closed"},
+                             {"stream", segment.stream_id()},
+                             {"reason", reply.status()},
+                             {"samples", reply.first_sample() + last}});
+}
+
+// A segment without a session: not segment 0, or no room for another stream.
+void StreamRouter::refuse(const TrajectorySegment& segment, const rtps::GUID_t& writer) {
+  CommandSegment reply;
+  reply.stream_id(segment.stream_id());
+  reply.sequence_number(segment.sequence_number());
+  if (segment.sequence_number() != 0) {
+    reply.status("unknown_stream");
+    reply.error_field("sequence_number");
+    reply.message("no open stream with this id: a stream starts with segment 0");
+  } else {
+    reply.status("invalid");
+    reply.error_field("stream_id");
+    reply.message("the service already serves " + std::to_string(options_.max_streams) +
+                  " streams");
+  }
+  commands_.publish(reply, writer.guidPrefix, true, "stream", reply.stream_id());
+}
+
+void StreamRouter::close(const std::string& id, const std::string& why) {
+  Stream stream;
+  {
+    const std::lock_guard lock(mutex_);
+    const auto found = streams_.find(id);
+    if (found == streams_.end()) return;
+    stream = found->second;
+    streams_.erase(found);
+  }
+  // On the stream's thread, after the segments already queued for it.
+  stream.thread->post([this, stream, id, why] {
+    CommandSegment reply = stream.session->close(why);
+    commands_.publish(reply, stream.writer.guidPrefix, false, "stream", id);
+    service::log_line("info", {{"event", "stream_closed"}, {"stream", id}, {"reason", why}});
+  });
+}
+
+void StreamRouter::on_writer_gone(const rtps::GUID_t& writer) {
+  std::vector<std::string> gone;
+  {
+    const std::lock_guard lock(mutex_);
+    for (const auto& [id, stream] : streams_) {
+      if (stream.writer == writer) gone.push_back(id);
+    }
+  }
+  for (const std::string& id : gone) close(id, "controller_left");
+}
+
+void StreamRouter::sweep() {
+  std::unique_lock lock(sweep_mutex_);
+  while (!stopping_) {
+    sweep_wake_.wait_for(lock, std::chrono::milliseconds(100));
+    if (stopping_) return;
+    std::vector<std::string> silent;
+    {
+      const std::lock_guard streams_lock(mutex_);
+      const Clock::time_point now = Clock::now();
+      for (const auto& [id, stream] : streams_) {
+        if (now - stream.last_segment > options_.stream_timeout) silent.push_back(id);
+      }
+    }
+    for (const std::string& id : silent) close(id, "timeout");
+  }
+}
+
+}  // namespace quell::dds

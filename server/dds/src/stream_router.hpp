@@ -1,0 +1,80 @@
+// Streams: routes each trajectory segment to its stream's session on one of a few stream
+// threads (never behind batch jobs), publishes the command segments, and closes streams whose
+// controller left or went silent.
+#pragma once
+
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <fastdds/rtps/common/Guid.h>
+
+#include "quell.h"
+#include "quell/service/service.hpp"
+#include "reply_writer.hpp"
+#include "stream_session.hpp"
+#include "task_queue.hpp"
+
+namespace quell::dds {
+
+struct StreamRouterOptions {
+  std::chrono::milliseconds stream_timeout{10'000};
+  int threads = 2;
+  std::size_t max_streams = 64;
+};
+
+class StreamRouter {
+ public:
+  StreamRouter(service::Service& service, ReplyWriter& commands, StreamRouterOptions options);
+  ~StreamRouter() { stop(); }
+  StreamRouter(const StreamRouter&) = delete;
+  StreamRouter& operator=(const StreamRouter&) = delete;
+
+  /// A segment from `writer` (the controller's trajectory writer); returns at once.
+  void on_segment(TrajectorySegment segment, const eprosima::fastrtps::rtps::GUID_t& writer);
+  /// That writer is gone: its streams are closed.
+  void on_writer_gone(const eprosima::fastrtps::rtps::GUID_t& writer);
+
+  /// Runs nothing more and joins the threads.
+  void stop();
+  std::size_t open_streams() const;
+
+ private:
+  using Clock = std::chrono::steady_clock;
+  struct Stream {
+    std::shared_ptr<StreamSession> session;
+    TaskQueue* thread = nullptr;
+    eprosima::fastrtps::rtps::GUID_t writer;
+    Clock::time_point last_segment;
+    bool replied = false;  ///< a reply went out: the controller's reader is matched
+  };
+
+  void process(const std::shared_ptr<StreamSession>& session, const TrajectorySegment& segment,
+               const eprosima::fastrtps::rtps::GUID_t& writer, bool first_reply);
+  void refuse(const TrajectorySegment& segment, const eprosima::fastrtps::rtps::GUID_t& writer);
+  void close(const std::string& id, const std::string& why);
+  void sweep();
+
+  service::Service& service_;
+  ReplyWriter& commands_;
+  const StreamRouterOptions options_;
+
+  mutable std::mutex mutex_;
+  std::map<std::string, Stream> streams_;
+  std::size_t next_thread_ = 0;
+
+  std::atomic<bool> stopping_{false};
+  std::mutex sweep_mutex_;
+  std::condition_variable sweep_wake_;
+  // Threads last: started after, joined before the members they use.
+  std::vector<std::unique_ptr<TaskQueue>> threads_;
+  std::thread sweeper_;
+};
+
+}  // namespace quell::dds
