@@ -71,6 +71,13 @@
 
     <!-- Requests, results, trajectory and command segments: nothing may be dropped. -->
     <data_writer profile_name="quell_keep_all">
+      <!-- A lost fragment of a segment is repaired within a heartbeat: 100 ms, not 3 s. -->
+      <times>
+        <heartbeatPeriod>
+          <sec>0</sec>
+          <nanosec>100000000</nanosec>
+        </heartbeatPeriod>
+      </times>
       <topic>
         <historyQos>
           <kind>KEEP_ALL</kind>
@@ -117,6 +124,14 @@
 
     <!-- Plants: the latest model of each plant_id, also for a service that starts later. -->
     <data_writer profile_name="quell_plants">
+      <!-- Heartbeats every 100 ms (default 3 s): a controller waiting for the service's
+           acknowledgement of a plant gets it at once. -->
+      <times>
+        <heartbeatPeriod>
+          <sec>0</sec>
+          <nanosec>100000000</nanosec>
+        </heartbeatPeriod>
+      </times>
       <topic>
         <historyQos>
           <kind>KEEP_LAST</kind>
