@@ -8,29 +8,38 @@ set -euo pipefail
 
 (($# > 0)) || { echo "runtime-packages.sh: usage: runtime-packages.sh PROGRAM..." >&2; exit 2; }
 
-owner() {
-  # With merged /usr a library may be registered under /lib or /usr/lib: try both spellings.
-  local path="$1" candidate
-  for candidate in "$path" "/usr${path}" "${path#/usr}" "$(readlink -f "$path")"; do
-    if dpkg-query -S "$candidate" 2>/dev/null | head -n 1 | cut -d: -f1; then
-      return 0
-    fi
-  done
-  return 1
-}
-
-declare -A packages=()
-status=0
+declare -A needed_by=()
 for program in "$@"; do
   [[ -f "$program" && -x "$program" ]] || continue
   while read -r library; do
-    if package="$(owner "$library")" && [[ -n "$package" ]]; then
-      packages["$package"]=1
-    else
-      echo "runtime-packages.sh: error: $library (needed by $program) belongs to no package" >&2
-      status=1
-    fi
+    needed_by["$library"]="$program"
   done < <(ldd "$program" | awk '$2 == "=>" && $3 ~ /^\// {print $3}')
 done
-((${#packages[@]} > 0)) && printf '%s\n' "${!packages[@]}" | sort
+((${#needed_by[@]} > 0)) || { echo "runtime-packages.sh: no shared libraries found" >&2; exit 1; }
+
+# With merged /usr a library may be registered under /lib or /usr/lib: ask for every spelling
+# in one dpkg-query call (one call per path is slow), then map each spelling to its library.
+declare -A library_of=()
+for library in "${!needed_by[@]}"; do
+  for spelling in "$library" "/usr${library}" "${library#/usr}" "$(readlink -f "$library")"; do
+    library_of["$spelling"]="$library"
+  done
+done
+declare -A packages=() owned=()
+while IFS= read -r line; do
+  package="${line%%:*}"  # "libstdc++6:amd64: /usr/lib/..." -> libstdc++6
+  path="${line##*: }"
+  [[ -n "${library_of[$path]:-}" ]] || continue
+  packages["$package"]=1
+  owned["${library_of[$path]}"]=1
+done < <(dpkg-query -S "${!library_of[@]}" 2>/dev/null || true)
+
+status=0
+for library in "${!needed_by[@]}"; do
+  if [[ -z "${owned[$library]:-}" ]]; then
+    echo "runtime-packages.sh: error: $library (needed by ${needed_by[$library]}) belongs to no package" >&2
+    status=1
+  fi
+done
+printf '%s\n' "${!packages[@]}" | sort
 exit "$status"

@@ -23,3 +23,8 @@ endif()
 if(QUELL_BUILD_SERVER AND TARGET quell-controller)
   add_subdirectory(dds)
 endif()
+# Packaging (docker/, install rules) and fuzzing of the codec's parsers.
+if(QUELL_BUILD_SERVER AND TARGET quell)
+  add_subdirectory(packaging)
+  add_subdirectory(fuzz)
+endif()
