@@ -20,5 +20,25 @@ target_include_directories(quell_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:include>)
 target_compile_features(quell_core PUBLIC cxx_std_20)
-target_link_libraries(quell_core PUBLIC Eigen3::Eigen PRIVATE quell_warnings)
+# quell_warnings is build-only: the installed package must not need it.
+target_link_libraries(quell_core PUBLIC Eigen3::Eigen PRIVATE $<BUILD_INTERFACE:quell_warnings>)
 set_target_properties(quell_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+# Installed CMake package: find_package(quell) gives quell::core (headers in include/quell).
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+set_target_properties(quell_core PROPERTIES EXPORT_NAME core)
+install(TARGETS quell_core EXPORT quellTargets
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+        LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(DIRECTORY include/quell DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+set(QUELL_CMAKE_INSTALL_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/quell)
+install(EXPORT quellTargets NAMESPACE quell:: DESTINATION ${QUELL_CMAKE_INSTALL_DIR})
+configure_package_config_file(quellConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/quellConfig.cmake
+                              INSTALL_DESTINATION ${QUELL_CMAKE_INSTALL_DIR})
+# 0.x: a new minor version may break the API.
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/quellConfigVersion.cmake
+                                 VERSION ${PROJECT_VERSION} COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/quellConfig.cmake
+              ${CMAKE_CURRENT_BINARY_DIR}/quellConfigVersion.cmake
+        DESTINATION ${QUELL_CMAKE_INSTALL_DIR})

@@ -10,3 +10,9 @@ add_subdirectory(client)
 add_subdirectory(dds)
 add_subdirectory(cli)
 add_subdirectory(examples)
+
+# The example DDS controller (server/examples) is installed beside quell (docker/compose.yaml runs it).
+if(TARGET quell-controller)
+  include(GNUInstallDirs)
+  install(TARGETS quell-controller RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+endif()

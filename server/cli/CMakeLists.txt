@@ -18,3 +18,21 @@ target_link_libraries(quell PRIVATE quell::codec quell::service quell::http quel
   quell_warnings)
 set_target_properties(quell PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 install(TARGETS quell RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+
+# The dashboard and the seed data beside the program: share/quell/{web,seed_*.json}, where
+# `quell serve` finds them when it runs from an installed prefix (serve_options.cpp).
+# web/vendor/ holds uPlot, copied from npm by scripts/web-setup.sh (scripts/setup.sh runs it).
+set(QUELL_WEB_DIR ${PROJECT_SOURCE_DIR}/web)
+install(CODE "
+  if(NOT EXISTS \"${QUELL_WEB_DIR}/vendor/uPlot.esm.js\")
+    message(FATAL_ERROR \"web/vendor/uPlot.esm.js is missing: run scripts/web-setup.sh before installing\")
+  endif()")
+install(FILES ${QUELL_WEB_DIR}/index.html DESTINATION ${CMAKE_INSTALL_DATADIR}/quell/web)
+install(DIRECTORY ${QUELL_WEB_DIR}/css ${QUELL_WEB_DIR}/js ${QUELL_WEB_DIR}/vendor
+        DESTINATION ${CMAKE_INSTALL_DATADIR}/quell/web)
+install(FILES ${PROJECT_SOURCE_DIR}/tests/integration/data/seed_table1_plants.json
+              ${PROJECT_SOURCE_DIR}/tests/data/seed_butterfly_job.json
+        DESTINATION ${CMAKE_INSTALL_DATADIR}/quell)
+# Contracts (JSON Schemas, OpenAPI) and the DDS QoS profiles, when present.
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/proto/ DESTINATION ${CMAKE_INSTALL_DATADIR}/quell
+        FILES_MATCHING PATTERN "*.json" PATTERN "*.yaml" PATTERN "*.xml" PATTERN "*.idl")

@@ -24,12 +24,14 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-fs::path first_existing(std::initializer_list<fs::path> candidates) {
-  for (const fs::path& candidate : candidates) {
-    std::error_code error;
-    if (!candidate.empty() && fs::exists(candidate, error)) return candidate;
-  }
-  return *candidates.begin();
+// share/quell beside the running program's bin/ (an installed prefix, wherever it was
+// installed to), or empty when the program does not run from such a prefix.
+fs::path installed_beside_program() {
+  std::error_code error;
+  const fs::path program = fs::read_symlink("/proc/self/exe", error);
+  if (error) return {};
+  const fs::path share = program.parent_path().parent_path() / "share" / "quell";
+  return fs::is_directory(share, error) ? share : fs::path{};
 }
 
 long long parse_integer(const std::string& name, const std::string& text, long long min,
@@ -201,15 +203,25 @@ ServeOptions default_serve_options() {
   options.workers = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   const fs::path source = QUELL_SOURCE_DIR;
   const fs::path installed = QUELL_INSTALL_DATA_DIR;
-  options.web_root = first_existing({source / "web", installed / "web"});
+  // A program run from an installed prefix uses that prefix's files first (wherever it was
+  // installed to); one in the build tree has none and uses the source tree's.
+  const fs::path beside = installed_beside_program();
+  const auto find = [&](std::initializer_list<fs::path> in_source, const fs::path& name) {
+    std::error_code error;
+    if (!beside.empty() && fs::exists(beside / name, error)) return beside / name;
+    for (const fs::path& candidate : in_source) {
+      if (fs::exists(candidate, error)) return candidate;
+    }
+    return fs::exists(installed / name, error) ? installed / name : *in_source.begin();
+  };
+  options.web_root = find({source / "web"}, "web");
   options.seed_plants =
-      first_existing({source / ".." / "shared" / "data" / "seed_table1_plants.json",
-                      source / "tests" / "integration" / "data" / "seed_table1_plants.json",
-                      installed / "seed_table1_plants.json"});
-  options.seed_job = first_existing({source / "tests" / "data" / "seed_butterfly_job.json",
-                                     installed / "seed_butterfly_job.json"});
-  options.dds_qos =
-      first_existing({source / "proto" / "quell_qos.xml", installed / "quell_qos.xml"});
+      find({source / ".." / "shared" / "data" / "seed_table1_plants.json",
+            source / "tests" / "integration" / "data" / "seed_table1_plants.json"},
+           "seed_table1_plants.json");
+  options.seed_job =
+      find({source / "tests" / "data" / "seed_butterfly_job.json"}, "seed_butterfly_job.json");
+  options.dds_qos = find({source / "proto" / "quell_qos.xml"}, "quell_qos.xml");
   return options;
 }
 

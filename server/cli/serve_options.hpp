@@ -35,7 +35,8 @@ struct ServeOptions {
 };
 
 /// Where things are when not configured: --data from XDG_STATE_HOME / HOME, --web-root and the
-/// seed files from the source tree (or the installed data directory).
+/// seed files from share/quell of the prefix the program is installed in, else from the source
+/// tree, else from the configured install prefix.
 ServeOptions default_serve_options();
 
 /// Parses the words after "serve". Throws UsageError for unknown options, bad values, or an
