@@ -146,6 +146,17 @@ TEST_F(DdsSegmentErrors, EachMalformedClassGetsItsStatusAndTheStreamGoesOn) {
   // After the end the id is free: more segments are unknown.
   reply = exchange(segment("s", 3));
   EXPECT_EQ(reply.status(), "unknown_stream");
+
+  // /metrics counts every reply above by status (tallied by hand from this test).
+  const std::string metrics = server_->get("/metrics").body;
+  for (const char* line :
+       {"quell_dds_segments_total{status=\"unknown_stream\"} 2\n",
+        "quell_dds_segments_total{status=\"invalid\"} 8\n",
+        "quell_dds_segments_total{status=\"out_of_order\"} 2\n",
+        "quell_dds_segments_total{status=\"ok\"} 2\n",
+        "quell_dds_segments_total{status=\"finished\"} 1\n", "quell_dds_streams_open 0\n"}) {
+    EXPECT_NE(metrics.find(line), std::string::npos) << line << " in\n" << metrics;
+  }
 }
 
 TEST_F(DdsSegmentErrors, InfeasibleLimitsEndTheStreamWithAStatus) {

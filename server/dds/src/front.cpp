@@ -13,6 +13,7 @@
 #include "quell/dds/match_tracker.hpp"
 #include "quell/error.hpp"
 #include "quell/service/log.hpp"
+#include "dds_metrics.hpp"
 #include "reply_writer.hpp"
 #include "request_handler.hpp"
 #include "stream_router.hpp"
@@ -76,6 +77,7 @@ struct DdsFront::Impl {
   struct Inbox {
     std::mutex mutex;
     RequestHandler* requests = nullptr;
+    Impl* front = nullptr;  ///< for /metrics
   };
 
   Impl(const DdsConfig& config, service::Service& service_in, DdsFrontOptions options)
@@ -85,8 +87,8 @@ struct DdsFront::Impl {
                 options.match_wait),
         commands(participant.writer(Topic::kCommands, &command_matches), command_matches,
                  options.match_wait),
-        requests(service, results),
-        streams(service, commands,
+        requests(service, results, metrics),
+        streams(service, commands, metrics,
                 {.stream_timeout = options.stream_timeout,
                  .threads = options.stream_threads,
                  .max_streams = options.max_streams}) {}
@@ -96,6 +98,7 @@ struct DdsFront::Impl {
 
   service::Service& service;
   std::shared_ptr<Inbox> inbox = std::make_shared<Inbox>();
+  DdsMetrics metrics;
   // Listeners before the participant: its entities are deleted before their listeners.
   MatchTracker result_matches;
   MatchTracker command_matches;
@@ -139,7 +142,18 @@ void DdsFront::Impl::start() {
   participant.reader(Topic::kRequests, &request_listener);
   participant.reader(Topic::kTrajectory, &trajectory_listener);
 
-  inbox->requests = &requests;
+  {
+    const std::lock_guard lock(inbox->mutex);
+    inbox->requests = &requests;
+    inbox->front = this;
+  }
+  service.metrics().add_source([weak = std::weak_ptr<Inbox>(inbox)]() -> std::optional<std::string> {
+    const auto box = weak.lock();
+    if (!box) return std::nullopt;
+    const std::lock_guard lock(box->mutex);
+    if (!box->front) return std::nullopt;
+    return box->front->metrics.render(box->front->streams.open_streams());
+  });
   service.jobs().add_finish_listener(
       [weak = std::weak_ptr<Inbox>(inbox)](const std::string& id, codec::JobStatus) {
         const auto box = weak.lock();
@@ -153,6 +167,7 @@ void DdsFront::Impl::stop() {
   {
     const std::lock_guard lock(inbox->mutex);
     inbox->requests = nullptr;
+    inbox->front = nullptr;
   }
   // Listeners may still deliver: the handlers ignore work from now on. The participant goes
   // after these threads, when Impl is destroyed.

@@ -32,7 +32,7 @@ void RequestHandler::submit(CompensationRequest request, const rtps::GuidPrefix_
     rejected.error_code("invalid_field");
     rejected.error_field(error.field());
     rejected.error_message(error.problem());
-    results_.publish(rejected, requester, true, "request", rejected.request_id());
+    publish(rejected, requester);
     return;
   }
   const std::string request_id = request.request_id();
@@ -51,7 +51,7 @@ void RequestHandler::submit(CompensationRequest request, const rtps::GuidPrefix_
                                {"request", request_id},
                                {"code", rejected.error_code()},
                                {"field", rejected.error_field()}});
-    results_.publish(rejected, requester, true, "request", request_id);
+    publish(rejected, requester);
     return;
   }
   const std::string job_id = json::parse(response.body).at("id").get<std::string>();
@@ -86,7 +86,12 @@ void RequestHandler::answer(const std::string& job_id) {
       result.error_message(error.value("message", ""));
     }
   }
-  results_.publish(result, request.requester, true, "request", request.request_id);
+  publish(result, request.requester);
+}
+
+void RequestHandler::publish(CompensationResult& result, const rtps::GuidPrefix_t& to) {
+  metrics_.count_result(result.status());
+  results_.publish(result, to, true, "request", result.request_id());
 }
 
 }  // namespace quell::dds

@@ -9,6 +9,7 @@
 #include <fastdds/rtps/common/Guid.h>
 
 #include "quell.h"
+#include "dds_metrics.hpp"
 #include "quell/service/service.hpp"
 #include "reply_writer.hpp"
 #include "task_queue.hpp"
@@ -17,8 +18,8 @@ namespace quell::dds {
 
 class RequestHandler {
  public:
-  RequestHandler(service::Service& service, ReplyWriter& results)
-      : service_(service), results_(results) {}
+  RequestHandler(service::Service& service, ReplyWriter& results, DdsMetrics& metrics)
+      : service_(service), results_(results), metrics_(metrics) {}
 
   /// Both hand the work to the handler's thread and return at once.
   void on_request(CompensationRequest request,
@@ -36,9 +37,11 @@ class RequestHandler {
 
   void submit(CompensationRequest request, const eprosima::fastrtps::rtps::GuidPrefix_t& requester);
   void answer(const std::string& job_id);
+  void publish(CompensationResult& result, const eprosima::fastrtps::rtps::GuidPrefix_t& to);
 
   service::Service& service_;
   ReplyWriter& results_;
+  DdsMetrics& metrics_;
   std::mutex mutex_;
   std::map<std::string, Pending> pending_;  ///< by job id
   TaskQueue thread_;                        ///< last: joined first

@@ -7,8 +7,8 @@ namespace quell::dds {
 namespace rtps = eprosima::fastrtps::rtps;
 
 StreamRouter::StreamRouter(service::Service& service, ReplyWriter& commands,
-                           StreamRouterOptions options)
-    : service_(service), commands_(commands), options_(options) {
+                           DdsMetrics& metrics, StreamRouterOptions options)
+    : service_(service), commands_(commands), metrics_(metrics), options_(options) {
   for (int i = 0; i < std::max(1, options_.threads); ++i) {
     threads_.push_back(std::make_unique<TaskQueue>());
   }
@@ -28,6 +28,7 @@ std::size_t StreamRouter::open_streams() const {
 }
 
 void StreamRouter::on_segment(TrajectorySegment segment, const rtps::GUID_t& writer) {
+  const Clock::time_point arrived = Clock::now();
   const std::string id = segment.stream_id();
   std::shared_ptr<StreamSession> session;
   TaskQueue* thread = nullptr;
@@ -39,7 +40,7 @@ void StreamRouter::on_segment(TrajectorySegment segment, const rtps::GUID_t& wri
       thread = threads_[next_thread_++ % threads_.size()].get();
       if (segment.sequence_number() != 0 || streams_.size() >= options_.max_streams) {
         auto shared = std::make_shared<TrajectorySegment>(std::move(segment));
-        thread->post([this, shared, writer] { refuse(*shared, writer); });
+        thread->post([this, shared, writer, arrived] { refuse(*shared, writer, arrived); });
         return;
       }
       found = streams_.emplace(id, Stream{std::make_shared<StreamSession>(id), thread, writer,
@@ -55,15 +56,18 @@ void StreamRouter::on_segment(TrajectorySegment segment, const rtps::GUID_t& wri
     stream.replied = true;
   }
   auto shared = std::make_shared<TrajectorySegment>(std::move(segment));
-  thread->post([this, session, shared, writer, first_reply] {
-    process(session, *shared, writer, first_reply);
+  thread->post([this, session, shared, writer, first_reply, arrived] {
+    process(session, *shared, writer, first_reply, arrived);
   });
 }
 
 void StreamRouter::process(const std::shared_ptr<StreamSession>& session,
                            const TrajectorySegment& segment, const rtps::GUID_t& writer,
-                           bool first_reply) {
+                           bool first_reply, Clock::time_point arrived) {
   CommandSegment reply = session->process(segment, service_.plants().resolver());
+  // Counted before the reply goes out, so that whoever has the reply sees it counted.
+  metrics_.count_segment(reply.status(),
+                         std::chrono::duration<double>(Clock::now() - arrived).count());
   commands_.publish(reply, writer.guidPrefix, first_reply, "stream", reply.stream_id());
   if (!session->ended()) return;
   {
@@ -79,7 +83,8 @@ void StreamRouter::process(const std::shared_ptr<StreamSession>& session,
 }
 
 // A segment without a session: not segment 0, or no room for another stream.
-void StreamRouter::refuse(const TrajectorySegment& segment, const rtps::GUID_t& writer) {
+void StreamRouter::refuse(const TrajectorySegment& segment, const rtps::GUID_t& writer,
+                          Clock::time_point arrived) {
   CommandSegment reply;
   reply.stream_id(segment.stream_id());
   reply.sequence_number(segment.sequence_number());
@@ -93,6 +98,8 @@ void StreamRouter::refuse(const TrajectorySegment& segment, const rtps::GUID_t& 
     reply.message("the service already serves " + std::to_string(options_.max_streams) +
                   " streams");
   }
+  metrics_.count_segment(reply.status(),
+                         std::chrono::duration<double>(Clock::now() - arrived).count());
   commands_.publish(reply, writer.guidPrefix, true, "stream", reply.stream_id());
 }
 

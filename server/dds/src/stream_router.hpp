@@ -16,6 +16,7 @@
 #include <fastdds/rtps/common/Guid.h>
 
 #include "quell.h"
+#include "dds_metrics.hpp"
 #include "quell/service/service.hpp"
 #include "reply_writer.hpp"
 #include "stream_session.hpp"
@@ -31,7 +32,8 @@ struct StreamRouterOptions {
 
 class StreamRouter {
  public:
-  StreamRouter(service::Service& service, ReplyWriter& commands, StreamRouterOptions options);
+  StreamRouter(service::Service& service, ReplyWriter& commands, DdsMetrics& metrics,
+               StreamRouterOptions options);
   ~StreamRouter() { stop(); }
   StreamRouter(const StreamRouter&) = delete;
   StreamRouter& operator=(const StreamRouter&) = delete;
@@ -56,13 +58,16 @@ class StreamRouter {
   };
 
   void process(const std::shared_ptr<StreamSession>& session, const TrajectorySegment& segment,
-               const eprosima::fastrtps::rtps::GUID_t& writer, bool first_reply);
-  void refuse(const TrajectorySegment& segment, const eprosima::fastrtps::rtps::GUID_t& writer);
+               const eprosima::fastrtps::rtps::GUID_t& writer, bool first_reply,
+               Clock::time_point arrived);
+  void refuse(const TrajectorySegment& segment, const eprosima::fastrtps::rtps::GUID_t& writer,
+              Clock::time_point arrived);
   void close(const std::string& id, const std::string& why);
   void sweep();
 
   service::Service& service_;
   ReplyWriter& commands_;
+  DdsMetrics& metrics_;
   const StreamRouterOptions options_;
 
   mutable std::mutex mutex_;

@@ -78,7 +78,20 @@ std::string ServiceMetrics::render(const JobGauges& gauges) const {
   out << "quell_solve_seconds_bucket{le=\"+Inf\"} " << solve_count_ << '\n'
       << "quell_solve_seconds_sum " << solve_sum_s_ << '\n'
       << "quell_solve_seconds_count " << solve_count_ << '\n';
+  for (auto source = sources_.begin(); source != sources_.end();) {
+    if (const auto text = (*source)()) {
+      out << *text;
+      ++source;
+    } else {
+      source = sources_.erase(source);
+    }
+  }
   return out.str();
+}
+
+void ServiceMetrics::add_source(Source source) {
+  const std::lock_guard lock(mutex_);
+  sources_.push_back(std::move(source));
 }
 
 }  // namespace quell::service

@@ -2,6 +2,9 @@
 #pragma once
 
 #include <array>
+#include <functional>
+#include <optional>
+#include <vector>
 #include <cstdint>
 #include <map>
 #include <mutex>
@@ -32,6 +35,11 @@ class ServiceMetrics {
 
   std::string render(const JobGauges& gauges) const;
 
+  /// Text in the Prometheus format appended to every render() (the DDS front's metrics). A
+  /// source that returns nullopt is dropped (its owner is gone).
+  using Source = std::function<std::optional<std::string>()>;
+  void add_source(Source source);
+
  private:
   mutable std::mutex mutex_;
   std::map<std::tuple<std::string, std::string, int>, std::uint64_t> requests_;
@@ -39,6 +47,7 @@ class ServiceMetrics {
   std::array<std::uint64_t, kSolveBuckets.size()> solve_buckets_{};
   std::uint64_t solve_count_ = 0;
   double solve_sum_s_ = 0;
+  mutable std::vector<Source> sources_;
 };
 
 }  // namespace quell::service

@@ -48,6 +48,7 @@ class Service {
 
   const ServiceConfig& config() const { return config_; }
   PlantRegistry& plants() { return plants_; }
+  ServiceMetrics& metrics() { return metrics_; }
   JobManager& jobs() { return jobs_; }
 
  private:
