@@ -256,7 +256,8 @@ test('a job compared with baselines shows them beside FBS, per axis', async () =
   await page.goto(`${base}/#/new`);
   await page.click('#load-example');
   await page.locator('#trajectory-info', { hasText: '1001 samples' }).waitFor();
-  await page.fill('#f-spline-control-points', '51'); // the patent's setting (the default, 6 here, is coarse)
+  // The example fills in the patent's 51 control points (the default would give 6 here).
+  assert.equal(await page.inputValue('#f-spline-control-points'), '51');
   await page.check('#compare-all');
   for (const key of ['zv', 'mzv', 'zvd', 'ei', '2hei', '3hei', 'zpetc']) assert.ok(await page.isChecked(`#compare-${key}`), key);
   await page.click('#submit-job');

@@ -78,6 +78,10 @@ export async function render(root, params, context) {
   const example = () => {
     trajText.value = butterflyCsv(0.001, 1.0);
     parse();
+    // The patent's experiment uses 51 control points; the default (one per 200 samples)
+    // would give this 1001-sample path only 6, too coarse to follow it.
+    const cp = fields.get('spline.control_points').input;
+    if (!cp.value.trim()) cp.value = '51';
     for (const [i, a] of trajectory.axes.entries()) {
       const row = plantRows.children[i];
       // A stored plant picked by name wins; else the seed plant goes in inline.
