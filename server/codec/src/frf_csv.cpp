@@ -112,6 +112,8 @@ FrfData frf_from_csv(std::string_view text, CsvColumns columns) {
     const auto first = line.find_first_not_of(" \t");
     if (first == std::string_view::npos || line[first] == '#') continue;
     const std::vector<std::string_view> cells = split(line);
+    // Only other white space (form feeds, vertical tabs): a blank line too (found by fuzzing).
+    if (cells.empty()) continue;
     if (first_row) {
       first_row = false;
       if (!to_number(cells.front())) {
