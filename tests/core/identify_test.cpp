@@ -175,14 +175,16 @@ TEST(FitModal, SeedPlantsWithOnePercentNoiseFitWithinThreePercent) {
 }
 
 /// FBS ratios (fitted / true model, judged on the true plants) for noise seeds 1..count.
-std::vector<std::array<double, 2>> fbs_ratios(double noise, unsigned count) {
+std::vector<std::array<double, 2>> fbs_ratios(double noise, unsigned count,
+                                              bool unity_dc_gain = false) {
   const std::vector<double> with_truth =
       fbs_error_on_true_plants({testing::seed_x(), testing::seed_y()});
   std::vector<std::array<double, 2>> ratios;
   for (unsigned seed = 1; seed <= count; ++seed) {
-    const ModalFit x = fit_modal_model(seed_frf(testing::seed_x(), noise, seed), {.modes = 4});
-    const ModalFit y =
-        fit_modal_model(seed_frf(testing::seed_y(), noise, seed + 1000), {.modes = 4});
+    const ModalFit x = fit_modal_model(seed_frf(testing::seed_x(), noise, seed),
+                                       {.modes = 4, .unity_dc_gain = unity_dc_gain});
+    const ModalFit y = fit_modal_model(seed_frf(testing::seed_y(), noise, seed + 1000),
+                                       {.modes = 4, .unity_dc_gain = unity_dc_gain});
     const std::vector<double> with_fit = fbs_error_on_true_plants({x.model, y.model});
     ratios.push_back({with_fit[0] / with_truth[0], with_fit[1] / with_truth[1]});
   }
@@ -225,6 +227,24 @@ TEST(FitModal, FbsAtOnePercentNoiseIsLimitedByTheLowFrequencyGain) {
   EXPECT_LE(median(x), 2.0);
   EXPECT_LE(median(y), 2.5);
   for (const auto& r : ratios) EXPECT_LE(std::max(r[0], r[1]), 5.0);
+}
+
+// The same at 1 % noise with the unity-DC-gain option (a position loop's static gain is 1;
+// Table 1 rounds to it): the static gain is no longer estimated, and X meets the 1.5x goal for
+// every seed. Y does not yet (measured: median 1.62, worst 2.31 over these 10 seeds): its
+// remaining error is the low-frequency slope, which unity DC gain does not pin. Guarded at
+// the measured level for Y, at the goal for X.
+TEST(FitModal, FbsAtOnePercentNoiseWithUnityDcGain) {
+  const auto ratios = fbs_ratios(0.01, 10, /*unity_dc_gain=*/true);
+  std::vector<double> y;
+  for (std::size_t i = 0; i < ratios.size(); ++i) {
+    std::cout << "1 % noise, unity DC gain, seed " << i + 1 << ": FBS ratio x " << ratios[i][0]
+              << ", y " << ratios[i][1] << "\n";
+    EXPECT_LE(ratios[i][0], 1.5) << "seed " << i + 1;
+    y.push_back(ratios[i][1]);
+  }
+  EXPECT_LE(median(y), 1.7);
+  EXPECT_LE(*std::max_element(y.begin(), y.end()), 2.5);
 }
 
 struct NoisyCase {
