@@ -124,6 +124,8 @@ if ((build == 1)); then
   # ccache makes warm rebuilds fast; CMakePresets.json reads the launcher from this variable.
   if command -v ccache >/dev/null 2>&1; then
     export QUELL_COMPILER_LAUNCHER=ccache
+    # Paths relative to the clone, so that a fresh clone elsewhere (CI) hits the same cache.
+    export CCACHE_BASEDIR="$repo_root" CCACHE_NOHASHDIR=1
   fi
   cmake --preset "$preset"
   cmake --build --preset "$preset"
