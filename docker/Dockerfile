@@ -29,6 +29,7 @@ RUN ./scripts/web-setup.sh \
 
 FROM debian:bookworm-slim AS runtime
 COPY --from=build /opt/quell /opt/quell
+COPY docker/healthcheck.sh /opt/quell/share/quell/healthcheck.sh
 RUN apt-get update \
  && apt-get install -y --no-install-recommends $(cat /opt/quell/share/quell/runtime-packages.txt) \
  && rm -rf /var/lib/apt/lists/* \

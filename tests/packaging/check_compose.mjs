@@ -54,6 +54,10 @@ for (const [name, w] of [['quell', serve], ['controller', control]]) {
 const test = words(quell.healthcheck?.test);
 check(test[0] === 'CMD' && /healthcheck\.sh$/.test(test[1] ?? ''), `quell: healthcheck must run healthcheck.sh, got ${test.join(' ')}`);
 const script = readFileSync(path.join(dir, 'healthcheck.sh'), 'utf8');
+// The image must hold the script where the healthcheck runs it.
+const dockerfile = readFileSync(path.join(dir, 'Dockerfile'), 'utf8');
+check(new RegExp(`^COPY\\s+docker/healthcheck\\.sh\\s+${test[1]}\\s*$`, 'm').test(dockerfile),
+      `quell: the Dockerfile does not COPY docker/healthcheck.sh to ${test[1]}`);
 check(script.includes('/api/v1/health'), 'docker/healthcheck.sh does not ask /api/v1/health');
 const listen = serve[serve.indexOf('--listen') + 1] ?? '';
 check(listen.endsWith(`:${test[3]}`), `quell: healthcheck port ${test[3]} is not the --listen port (${listen})`);
