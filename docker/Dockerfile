@@ -33,7 +33,8 @@ COPY docker/healthcheck.sh /opt/quell/share/quell/healthcheck.sh
 RUN apt-get update \
  && apt-get install -y --no-install-recommends $(cat /opt/quell/share/quell/runtime-packages.txt) \
  && rm -rf /var/lib/apt/lists/* \
- && useradd --system --uid 10001 --user-group --home-dir /var/lib/quell --create-home quell
+ && useradd --system --uid 10001 --user-group --home-dir /var/lib/quell --no-create-home quell \
+ && install -d -o quell -g quell -m 0750 /var/lib/quell
 ENV PATH=/opt/quell/bin:$PATH \
     FASTRTPS_DEFAULT_PROFILES_FILE=/opt/quell/share/quell/quell_qos.xml
 USER quell
