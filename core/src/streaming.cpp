@@ -113,19 +113,24 @@ struct StreamingCompensator::Impl {
     if (z.size() > 2) z(2) = (2 * at(0) - 5 * at(1) + 4 * at(2) - at(3)) / (ts * ts);
     if (z.size() > 3)
       z(3) = (-5 * at(0) + 18 * at(1) - 24 * at(2) + 14 * at(3) - 3 * at(4)) / (2 * ts * ts * ts);
-    engine = detail::make_window_engine(plant, columns, std::numeric_limits<long>::max() / 4,
-                                        signals, z, settings.limits.command,
-                                        {settings.window_samples, settings.commit_samples}, ts, {});
+    engine = detail::make_window_engine(
+        plant, columns, std::numeric_limits<long>::max() / 4, signals, z, settings.limits.command,
+        {settings.window_samples, settings.commit_samples, settings.warm_start}, ts, {});
   }
 
   double last_desired = 0;
 
+  // Reused for every push: once their capacity fits the push size, feeding allocates nothing.
+  std::vector<double> deviation, zeros;
+  std::vector<const double*> per_signal;
+
   void feed(std::span<const double> desired) {
     if (!desired.empty()) last_desired = desired.back();
-    std::vector<double> deviation(desired.size()), zeros(desired.size(), 0.0);
+    deviation.resize(desired.size());
+    zeros.assign(desired.size(), 0.0);
     for (std::size_t i = 0; i < desired.size(); ++i) deviation[i] = desired[i] - u0;
-    std::vector<const double*> per_signal{deviation.data()};
-    for (std::size_t s = 1; s < signals.size(); ++s) per_signal.push_back(zeros.data());
+    per_signal.assign(signals.size(), zeros.data());
+    per_signal[0] = deviation.data();
     engine->append(per_signal, static_cast<long>(desired.size()));
   }
 

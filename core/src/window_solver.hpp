@@ -6,6 +6,7 @@
 // layouts: their filtered basis and normal matrix are computed once and reused.
 #pragma once
 
+#include <array>
 #include <cstdio>
 #include <functional>
 #include <limits>
@@ -35,71 +36,157 @@ struct Layout {
   }
 };
 
+/// Command-limit rows of one window: sample k's row has at most degree + 1 non-zeros, at
+/// free columns first[k] .. first[k] + width - 1 (entries of columns that are not free are 0).
+/// Consecutive samples of one knot span share `first`: a group, evaluated as `width` axpys.
+struct BandRows {
+  Eigen::MatrixXd values;  // len x width
+  std::vector<long> first;
+  struct Group {
+    long begin, count, first;
+  };
+  std::vector<Group> groups;
+  Eigen::MatrixXd group_bound;  // width x groups: max |values(k, i)| over the group's samples
+};
+
 /// Everything about a window that does not depend on the coefficients or carried states.
 struct CachedWindow {
   std::vector<Eigen::MatrixXd> filtered;        // per signal: len x free, from rest at k0
   NormalEquations ne;                           // H only; b is per window
+  std::unique_ptr<ScaledCholesky> factor;       // of H, shared by every window of the layout
   Eigen::MatrixXd free_response;                // len x nx: output of a state at k0 (C A^i)
   std::vector<Eigen::MatrixXd> known_response;  // per signal: len x known, from rest at k0
   Eigen::MatrixXd advance_state;                // A^(k0_next - k0)
   std::vector<Eigen::MatrixXd> advance_input;   // per signal: nx x (known + committed)
   std::vector<int> limit_orders;                // command-limited orders r
-  std::vector<Eigen::MatrixXd> limit_free;      // per limited order: N_r on len x free
+  std::vector<BandRows> limit_free;             // per limited order: N_r on len x free
   std::vector<Eigen::MatrixXd> limit_known;     // per limited order: N_r on len x known
 };
 
 /// Limits over one window's samples, on the free coefficients, with the known part as offset.
+/// Refers to the window's matrices (nothing is copied); command rows are banded, so checking
+/// every sample costs O(len * degree) instead of O(len * free).
 class WindowLimits : public ConstraintOracle {
  public:
+  static constexpr std::size_t kMaxRows = 6;  // command and output, velocity/accel./jerk
   struct Row {
-    std::string name;
-    double limit;
-    Eigen::MatrixXd rows;    // window x free
-    Eigen::VectorXd offset;  // window
+    const char* name = nullptr;  // "limits.command.velocity"
+    double limit = 0;
+    const BandRows* band = nullptr;           // command limits
+    const Eigen::MatrixXd* dense = nullptr;   // output limits: len x free
+    const Eigen::VectorXd* offset = nullptr;  // len
   };
-  WindowLimits(std::vector<Row> rows, long k0, double ts)
-      : rows_(std::move(rows)), k0_(k0), ts_(ts) {}
+
+  void reset(long k0, long len, double ts) { k0_ = k0, len_ = len, ts_ = ts, count_ = 0; }
+  void add(const Row& row) {
+    if (row.band) {  // no group evaluated yet in this window
+      Screen& screen = screens_[count_];
+      const Eigen::Index groups = static_cast<Eigen::Index>(row.band->groups.size());
+      screen.peak.resize(groups);
+      screen.peak.setConstant(-1.0);
+      screen.at.resize(row.band->values.cols(), groups);
+    }
+    rows_[count_++] = row;
+  }
+  std::size_t size() const { return count_; }
+
+  long id(std::size_t l, bool upper, long k) const {
+    return (static_cast<long>(l) * 2 + (upper ? 0 : 1)) * len_ + k;
+  }
+  std::size_t limit_of(long id) const { return static_cast<std::size_t>(id / len_ / 2); }
+  bool upper_of(long id) const { return (id / len_) % 2 == 0; }
+  long sample_of(long id) const { return id % len_; }  // relative to the window start
 
   long most_violated(const Eigen::VectorXd& pf, double tol) override {
     long worst_id = -1;
     double worst = tol;
-    for (std::size_t l = 0; l < rows_.size(); ++l) {
-      const Eigen::VectorXd v = rows_[l].rows * pf + rows_[l].offset;
-      const long len = v.size();
-      for (long k = 0; k < len; ++k) {
-        const double excess = (std::abs(v(k)) - rows_[l].limit) / rows_[l].limit;
-        if (excess > worst)
-          worst = excess, worst_id = (static_cast<long>(l) * 2 + (v(k) > 0 ? 0 : 1)) * len + k;
+    value_.resize(len_);
+    for (std::size_t l = 0; l < count_; ++l) {
+      const Row& r = rows_[l];
+      if (r.band) {
+        // A group's samples change by at most sum_i bound_i |pf_i - at_i| since its last
+        // evaluation at `at`: skip it while that cannot reach the worst excess found so far.
+        const long w = r.band->values.cols();
+        Screen& screen = screens_[l];
+        for (std::size_t gi = 0; gi < r.band->groups.size(); ++gi) {
+          const BandRows::Group& g = r.band->groups[gi];
+          const Eigen::Index c = static_cast<Eigen::Index>(gi);
+          if (screen.peak(c) >= 0) {
+            double bound = screen.peak(c);
+            for (long i = 0; i < w; ++i)
+              bound += r.band->group_bound(i, c) * std::abs(pf(g.first + i) - screen.at(i, c));
+            if (bound * (1 + 1e-12) <= r.limit * (1 + worst)) continue;
+          }
+          auto v = value_.segment(g.begin, g.count);
+          v = r.offset->segment(g.begin, g.count);
+          for (long i = 0; i < w; ++i)
+            v += r.band->values.col(i).segment(g.begin, g.count) * pf(g.first + i);
+          Eigen::Index k = 0;
+          const double peak = v.cwiseAbs().maxCoeff(&k);
+          screen.peak(c) = peak;
+          screen.at.col(c) = pf.segment(g.first, w);
+          const double excess = (peak - r.limit) / r.limit;
+          if (excess > worst) worst = excess, worst_id = id(l, v(k) > 0, g.begin + k);
+        }
+        continue;
+      } else {
+        value_.noalias() = *r.dense * pf;
+        value_ += *r.offset;
       }
+      // One bound per limit: the most violated sample is the largest |value|.
+      Eigen::Index k = 0;
+      const double peak = value_.cwiseAbs().maxCoeff(&k);
+      const double excess = (peak - r.limit) / r.limit;
+      if (excess > worst) worst = excess, worst_id = id(l, value_(k) > 0, k);
     }
     return worst_id;
   }
-  LinearConstraint constraint(long id) override {
-    const Row& r = rows_[decode_limit(id)];
-    const long len = r.offset.size(), k = id % len;
-    const bool upper = (id / len) % 2 == 0;
-    const Eigen::VectorXd a = r.rows.row(k).transpose();
+
+  void constraint_into(long id, Eigen::VectorXd& a, double& c) override {
+    const Row& r = rows_[limit_of(id)];
+    const long k = sample_of(id);
+    if (r.band) {
+      a.setZero();
+      a.segment(r.band->first[k], r.band->values.cols()) = r.band->values.row(k).transpose();
+    } else {
+      a = r.dense->row(k).transpose();
+    }
     // upper: -(a p + o) >= -L; lower: a p + o >= -L.
-    return upper ? LinearConstraint{-a, -r.limit + r.offset(k)}
-                 : LinearConstraint{a, -r.limit - r.offset(k)};
+    if (upper_of(id)) {
+      a = -a;
+      c = -r.limit + (*r.offset)(k);
+    } else {
+      c = -r.limit - (*r.offset)(k);
+    }
   }
+  LinearConstraint constraint(long id) override {
+    const Row& r = rows_[limit_of(id)];
+    LinearConstraint out;
+    out.a.resize(r.band ? static_cast<Eigen::Index>(free_) : r.dense->cols());
+    constraint_into(id, out.a, out.c);
+    return out;
+  }
+  void set_free(long free) { free_ = free; }
   std::string describe(long id) const override {
-    const Row& r = rows_[decode_limit(id)];
-    const long k = id % r.offset.size() + k0_;
+    const Row& r = rows_[limit_of(id)];
+    const long k = sample_of(id) + k0_;
     char buf[200];
-    std::snprintf(buf, sizeof buf, "%s (%g) at t = %.6g s (sample %ld)", r.name.c_str(), r.limit,
-                  k * ts_, k);
+    std::snprintf(buf, sizeof buf, "%s (%g) at t = %.6g s (sample %ld)", r.name, r.limit, k * ts_,
+                  k);
     return buf;
   }
 
  private:
-  std::size_t decode_limit(long id) const {
-    const long len = rows_.front().offset.size();
-    return static_cast<std::size_t>(id / len / 2);
-  }
-  std::vector<Row> rows_;
-  long k0_;
-  double ts_;
+  struct Screen {
+    Eigen::VectorXd peak;  // per group: max |value| at the last evaluation; < 0: none yet
+    Eigen::MatrixXd at;    // width x groups: the group's coefficients then
+  };
+  std::array<Row, kMaxRows> rows_{};
+  std::array<Screen, kMaxRows> screens_;
+  std::size_t count_ = 0;
+  long k0_ = 0, len_ = 1, free_ = 0;
+  double ts_ = 0;
+  Eigen::VectorXd value_;
 };
 
 /// The window loop behind both the batch solver and the streaming compensator.
@@ -143,16 +230,16 @@ class WindowSolver : public WindowEngine {
         progress_(std::move(progress)),
         degree_plus_1_(cols.degree() + 1),
         buffer_(signals_.size()),
-        state_(signals_.size(), Eigen::VectorXd::Zero(g.order())) {}
+        state_(signals_.size(), Eigen::VectorXd::Zero(g.order())),
+        offsets_(signals_.size()) {
+    active_.reserve(256);
+    warm_.reserve(256);
+  }
 
   /// Appends target samples (one pointer per signal, deviation form).
   void append(const std::vector<const double*>& samples, long count) override {
-    for (std::size_t s = 0; s < signals_.size(); ++s) {
-      auto& b = buffer_[s];
-      const Eigen::Index old = b.size();
-      b.conservativeResize(old + count);
-      b.tail(count) = Eigen::Map<const Eigen::VectorXd>(samples[s], count);
-    }
+    for (std::size_t s = 0; s < signals_.size(); ++s)
+      buffer_[s].insert(buffer_[s].end(), samples[s], samples[s] + count);
     received_ += count;
   }
 
@@ -179,8 +266,8 @@ class WindowSolver : public WindowEngine {
   void release_before(long k) override {
     const long keep_from = std::min(k0_, k);
     const long drop = keep_from - buffer_base_;
-    if (drop > settings_.window_samples) {  // amortized: compact in large steps
-      for (auto& b : buffer_) b = b.tail(b.size() - drop).eval();
+    if (drop > settings_.window_samples) {  // amortized: compact in large steps, in place
+      for (auto& b : buffer_) b.erase(b.begin(), b.begin() + drop);
       buffer_base_ += drop;
     }
     const long at = std::max(0L, std::min({k, k0_, received_ - 1}));
@@ -235,7 +322,8 @@ class WindowSolver : public WindowEngine {
     if (k1 == R) next = n_;
     const long k0_next = next < n_ ? cols_.start(next) : R;
 
-    Layout layout = make_layout(k0, k1, committed, c1, kc0);
+    Layout& layout = layout_;  // reused: steady-state windows allocate nothing
+    make_layout(layout, k0, k1, committed, c1, kc0);
     layout.last = k1 == R;
     layout.commit = next - committed;
     const CachedWindow* win = nullptr;
@@ -254,32 +342,39 @@ class WindowSolver : public WindowEngine {
     const long len = k1 - k0, nf = c1 - committed;
     if (static_cast<long>(p_.size()) < c1 - p_base_) p_.resize(c1 - p_base_, 0.0);
     const Eigen::Map<const Eigen::VectorXd> known(p_.data() + (kc0 - p_base_), committed - kc0);
-    NormalEquations ne;
-    ne.H = win->ne.H;
-    ne.b = Eigen::VectorXd::Zero(nf);
-    std::vector<Eigen::VectorXd> offsets(signals_.size());
+    b_.resize(nf);
+    b_.setZero();
     for (std::size_t s = 0; s < signals_.size(); ++s) {
-      offsets[s].noalias() = win->free_response * state_[s];
-      offsets[s].noalias() += win->known_response[s] * known;
+      Eigen::VectorXd& offset = offsets_[s];
+      offset.resize(len);
+      offset.noalias() = win->free_response * state_[s];
+      offset.noalias() += win->known_response[s] * known;
       if (signals_[s].weight == 0) continue;
-      const Eigen::VectorXd residual = buffer_[s].segment(k0 - buffer_base_, len) - offsets[s];
-      ne.b.noalias() +=
-          signals_[s].weight * signals_[s].weight * (win->filtered[s].transpose() * residual);
+      residual_.resize(len);
+      residual_ =
+          Eigen::Map<const Eigen::VectorXd>(buffer_[s].data() + (k0 - buffer_base_), len) - offset;
+      bs_.resize(nf);
+      bs_.noalias() = win->filtered[s].transpose() * residual_;
+      b_ += signals_[s].weight * signals_[s].weight * bs_;
     }
     const EqualityConstraints eq = initial_conditions(k0, committed, c1);
-    Eigen::VectorXd pf;
-    if (!solve(ne, eq, *win, offsets, k0, known, pf, out)) return false;
-    Eigen::Map<Eigen::VectorXd>(p_.data() + (committed - p_base_), nf) = pf;
+    if (!solve(eq, *win, k0, len, nf, known, out)) return false;
+    Eigen::Map<Eigen::VectorXd>(p_.data() + (committed - p_base_), nf) = pf_;
     const Eigen::Map<const Eigen::VectorXd> settled(p_.data() + (kc0 - p_base_), next - kc0);
-    for (std::size_t s = 0; s < signals_.size(); ++s)
-      state_[s] = win->advance_state * state_[s] + win->advance_input[s] * settled;
+    for (std::size_t s = 0; s < signals_.size(); ++s) {
+      state_next_.resize(g_.order());
+      state_next_.noalias() = win->advance_state * state_[s];
+      state_next_.noalias() += win->advance_input[s] * settled;
+      state_[s].swap(state_next_);
+    }
     committed_ = next;
     k0_ = k0_next;
     return true;
   }
 
-  Layout make_layout(long k0, long k1, long c0, long c1, long kc0) const {
-    Layout l;
+  void make_layout(Layout& l, long k0, long k1, long c0, long c1, long kc0) const {
+    l.free_shape.clear(), l.free_offset.clear(), l.known_shape.clear(), l.known_offset.clear();
+    l.cacheable = true;
     l.length = k1 - k0;
     l.first = k0 == 0;
     for (long j = c0; j < c1; ++j) {
@@ -292,7 +387,6 @@ class WindowSolver : public WindowEngine {
       l.known_offset.push_back(cols_.start(j) - k0);
       l.cacheable = l.cacheable && cols_.shape(j) != 0;
     }
-    return l;
   }
 
   /// Initial conditions bind the columns active at t = 0 that are still free, less what the
@@ -355,6 +449,7 @@ class WindowSolver : public WindowEngine {
       w.known_response.push_back(std::move(K));
       w.advance_input.push_back(std::move(M));
     }
+    w.factor = std::make_unique<ScaledCholesky>(w.ne.H);
     w.free_response.resize(len, nx);
     Eigen::RowVectorXd CA = g_.C;  // C A^i
     for (long i = 0; i < len; ++i) {
@@ -365,10 +460,31 @@ class WindowSolver : public WindowEngine {
     for (long i = k0; i < k0_next; ++i) w.advance_state = (g_.A * w.advance_state).eval();
     for (int r = 1; r <= 3; ++r) {
       if (!command_limits_.by_order[r - 1]) continue;
-      Eigen::MatrixXd Lf(len, nf), Lk(len, nk);
+      // Row k: the band of columns first_column(k) .. + degree, of which the free ones go
+      // into Lf (at most min(degree + 1, nf) of them, placed inside [0, nf)).
+      const long width = std::min(degree_plus_1_, nf);
+      BandRows Lf;
+      Lf.values.setZero(len, width);
+      Lf.first.assign(len, 0);
+      Eigen::MatrixXd Lk(len, nk);
       for (long k = k0; k < k1; ++k) {
-        for (long j = c0; j < c1; ++j) Lf(k - k0, j - c0) = cols_.value(r, k, j);
+        const long fc = cols_.first_column(k);
+        const long lo = std::max(fc, c0) - c0, hi = std::min(fc + degree_plus_1_, c1) - c0;
+        if (hi > lo) {
+          const long first = std::min(lo, nf - width);
+          Lf.first[k - k0] = first;
+          for (long j = lo; j < hi; ++j) Lf.values(k - k0, j - first) = cols_.value(r, k, j + c0);
+        }
         for (long j = kc0; j < c0; ++j) Lk(k - k0, j - kc0) = cols_.value(r, k, j);
+        if (Lf.groups.empty() || Lf.groups.back().first != Lf.first[k - k0])
+          Lf.groups.push_back({k - k0, 0, Lf.first[k - k0]});
+        ++Lf.groups.back().count;
+      }
+      Lf.group_bound.resize(width, static_cast<Eigen::Index>(Lf.groups.size()));
+      for (std::size_t gi = 0; gi < Lf.groups.size(); ++gi) {
+        const BandRows::Group& g = Lf.groups[gi];
+        Lf.group_bound.col(static_cast<Eigen::Index>(gi)) =
+            Lf.values.middleRows(g.begin, g.count).cwiseAbs().colwise().maxCoeff().transpose();
       }
       w.limit_orders.push_back(r);
       w.limit_free.push_back(std::move(Lf));
@@ -377,22 +493,46 @@ class WindowSolver : public WindowEngine {
     return w;
   }
 
-  bool solve(const NormalEquations& ne, const EqualityConstraints& eq, const CachedWindow& win,
-             const std::vector<Eigen::VectorXd>& offsets, long k0, const Eigen::VectorXd& known,
-             Eigen::VectorXd& pf, WindowedResult& out) const {
-    static const char* names[] = {"velocity", "acceleration", "jerk"};
-    std::vector<WindowLimits::Row> rows;
+  /// Solves the window for pf_: the cached factor when nothing but least squares applies,
+  /// else the limit QP, warm-started from the previous window's active limits.
+  bool solve(const EqualityConstraints& eq, const CachedWindow& win, long k0, long len, long nf,
+             const Eigen::Map<const Eigen::VectorXd>& known, WindowedResult& out) {
+    static const char* command_names[] = {"limits.command.velocity", "limits.command.acceleration",
+                                          "limits.command.jerk"};
+    static const char* output_names[] = {"limits.output.velocity", "limits.output.acceleration",
+                                         "limits.output.jerk"};
+    const ScaledCholesky& f = *win.factor;
+    if (!f.ok) {
+      out.status = SolverStatus::kIllConditioned;
+      out.message = "window at sample " + std::to_string(k0) +
+                    ": the filtered basis is numerically rank deficient (reciprocal "
+                    "condition " +
+                    std::to_string(f.rcond) + ")";
+      return false;
+    }
+    oracle_.reset(k0, len, ts_);
+    oracle_.set_free(nf);
+    limit_offsets_.resize(win.limit_orders.size());
     for (std::size_t l = 0; l < win.limit_orders.size(); ++l) {
       const int r = win.limit_orders[l];
-      rows.push_back({std::string("limits.command.") + names[r - 1],
-                      *command_limits_.by_order[r - 1], win.limit_free[l],
-                      win.limit_known[l] * known});
+      limit_offsets_[l].resize(len);
+      limit_offsets_[l].noalias() = win.limit_known[l] * known;
+      oracle_.add({command_names[r - 1], *command_limits_.by_order[r - 1], &win.limit_free[l],
+                   nullptr, &limit_offsets_[l]});
     }
     for (std::size_t s = 0; s < signals_.size(); ++s)
       if (signals_[s].output_limit && signals_[s].order >= 1)
-        rows.push_back({std::string("limits.output.") + names[signals_[s].order - 1],
-                        *signals_[s].output_limit, win.filtered[s], offsets[s]});
-    if (rows.empty()) {
+        oracle_.add({output_names[signals_[s].order - 1], *signals_[s].output_limit, nullptr,
+                     &win.filtered[s], &offsets_[s]});
+    pf_.resize(nf);
+    if (oracle_.size() == 0) {
+      if (eq.Q.rows() == 0) {  // H p = b through the cached factor of D H D
+        pf_ = f.d.cwiseProduct(b_);
+        f.llt.solveInPlace(pf_);
+        pf_.array() *= f.d.array();
+        return true;
+      }
+      NormalEquations ne{win.ne.H, b_, 0.0};
       const LeastSquaresSolution sol = solve_equality_constrained(ne, eq);
       if (!sol.ok) {
         out.status = SolverStatus::kIllConditioned;
@@ -402,20 +542,29 @@ class WindowSolver : public WindowEngine {
                       std::to_string(sol.rcond) + ")";
         return false;
       }
-      pf = sol.p;
+      pf_ = sol.p;
       return true;
     }
-    WindowLimits oracle(std::move(rows), k0, ts_);
-    const QpResult qp = solve_qp(ne, eq, oracle);
-    out.stats.qp_iterations += qp.iterations;
-    if (qp.status != QpStatus::kOptimal) {
-      out.status = qp.status == QpStatus::kInfeasible      ? SolverStatus::kInfeasible
-                   : qp.status == QpStatus::kMaxIterations ? SolverStatus::kMaxIterations
-                                                           : SolverStatus::kIllConditioned;
-      out.message = "window at sample " + std::to_string(k0) + ": " + qp.message;
+    // The previous window's active limits, at the same samples, are a good guess here.
+    warm_.clear();
+    if (settings_.warm_start)
+      for (const ActiveLimit& a : active_)
+        if (a.sample >= k0 && a.sample < k0 + len)
+          warm_.push_back(oracle_.id(a.limit, a.upper, a.sample - k0));
+    const QpStatus status = qp_.solve(f, b_, eq, oracle_, {}, warm_);
+    out.stats.qp_iterations += qp_.iterations();
+    if (!warm_.empty()) ++out.stats.warm_started_windows;
+    if (status != QpStatus::kOptimal) {
+      out.status = status == QpStatus::kInfeasible      ? SolverStatus::kInfeasible
+                   : status == QpStatus::kMaxIterations ? SolverStatus::kMaxIterations
+                                                        : SolverStatus::kIllConditioned;
+      out.message = "window at sample " + std::to_string(k0) + ": " + qp_.message();
       return false;
     }
-    pf = qp.p;
+    active_.clear();
+    for (const long id : qp_.active_ids())
+      active_.push_back({oracle_.limit_of(id), oracle_.upper_of(id), oracle_.sample_of(id) + k0});
+    pf_ = qp_.p();
     return true;
   }
 
@@ -434,12 +583,25 @@ class WindowSolver : public WindowEngine {
   const long degree_plus_1_;  // knot spans in a column's support
   std::map<Layout, CachedWindow> cache_;
   // Stream position: targets from buffer_base_, coefficients from p_base_.
-  std::vector<Eigen::VectorXd> buffer_;
+  std::vector<std::vector<double>> buffer_;
   long buffer_base_ = 0, received_ = 0, end_ = std::numeric_limits<long>::max();
   std::vector<double> p_;
   long p_base_ = 0;
   std::vector<Eigen::VectorXd> state_;  // carried plant state per signal at k0_
   long committed_ = 0, k0_ = 0;
+  // Per-window workspaces, sized once (the steady state allocates nothing).
+  struct ActiveLimit {
+    std::size_t limit;
+    bool upper;
+    long sample;  // absolute
+  };
+  Layout layout_;
+  std::vector<Eigen::VectorXd> offsets_, limit_offsets_;
+  Eigen::VectorXd b_, bs_, residual_, pf_, state_next_;
+  WindowLimits oracle_;
+  QpWorkspace qp_;
+  std::vector<ActiveLimit> active_;
+  std::vector<long> warm_;
 };
 
 /// A solver for the plant's order with fixed-size state arithmetic.

@@ -22,12 +22,13 @@ std::vector<double> path(long samples, double ts) {
   return x;
 }
 
-quell::StreamSettings settings(bool limits) {
+quell::StreamSettings settings(bool limits, bool warm_start = true) {
   quell::StreamSettings s{.sample_time_s = 1e-4,
                           .degree = 5,
                           .knot_spacing_samples = 100,
                           .window_samples = 2000,
                           .commit_samples = 1000};
+  s.warm_start = warm_start;
   if (limits) {  // the path peaks near 30 mm/s and 240 mm/s^2: these limits bind
     s.limits.command.velocity() = 28.0;
     s.limits.command.acceleration() = 230.0;
@@ -35,14 +36,14 @@ quell::StreamSettings settings(bool limits) {
   return s;
 }
 
-void run_stream(benchmark::State& state, bool limits) {
+void run_stream(benchmark::State& state, bool limits, bool warm_start = true) {
   const long samples = state.range(0);
   const std::vector<double> x = path(samples, 1e-4);
   std::vector<double> command;
   command.reserve(samples);
   std::size_t retained = 0;
   for (auto _ : state) {
-    quell::StreamingCompensator c(quell::testing::seed_x(), settings(limits));
+    quell::StreamingCompensator c(quell::testing::seed_x(), settings(limits, warm_start));
     command.clear();
     for (long k = 0; k < samples; k += 100)
       c.push(std::span<const double>(x.data() + k, std::min<long>(100, samples - k)), command);
@@ -62,9 +63,15 @@ void BM_Stream_Unconstrained(benchmark::State& state) {
 void BM_Stream_VelocityAccelerationLimits(benchmark::State& state) {
   run_stream(state, true);
 }
+void BM_Stream_VelocityAccelerationLimits_ColdStart(benchmark::State& state) {
+  run_stream(state, true, false);  // every window's QP from the unconstrained minimum
+}
 // 60 s and 600 s at 10 kHz.
 BENCHMARK(BM_Stream_Unconstrained)->Arg(600'000)->Arg(6'000'000)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Stream_VelocityAccelerationLimits)->Arg(600'000)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Stream_VelocityAccelerationLimits_ColdStart)
+    ->Arg(600'000)
+    ->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

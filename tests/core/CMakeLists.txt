@@ -19,3 +19,10 @@ target_compile_definitions(quell_core_tests PRIVATE
   QUELL_REFERENCE_DIR="${QUELL_REFERENCE_DIR}"
   QUELL_SHARED_DIR="${QUELL_SHARED_DIR}")
 gtest_discover_tests(quell_core_tests DISCOVERY_TIMEOUT 30)
+
+# Its own program: it replaces malloc for the whole process to count allocations.
+add_executable(quell_core_allocation_tests allocation_test.cpp)
+target_link_libraries(quell_core_allocation_tests PRIVATE quell::core GTest::gtest_main
+                                                          quell_warnings)
+target_include_directories(quell_core_allocation_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)
+gtest_discover_tests(quell_core_allocation_tests DISCOVERY_TIMEOUT 30)

@@ -5,7 +5,9 @@
 #include <gtest/gtest.h>
 
 #include "quell/error.hpp"
+#include "quell/filter.hpp"
 #include "quell/job.hpp"
+#include "quell/lookahead.hpp"
 #include "quell/metrics.hpp"
 #include "reference.hpp"
 #include "test_plants.hpp"
@@ -88,6 +90,47 @@ TEST(Lookahead, LimitsHoldInEveryWindow) {
     EXPECT_LE(gradient(a.predicted_output, job.sample_time_s).cwiseAbs().maxCoeff(), 101.0 * 1.01);
     EXPECT_LT(a.metrics.rms_error, 0.2 * a.metrics.uncompensated_rms_error) << a.name;
   }
+}
+
+TEST(Lookahead, WarmStartedWindowsGiveTheColdStartCoefficients) {
+  // Each window's QP has one optimum; starting it from the previous window's active limits
+  // must not change the committed coefficients, only the iterations.
+  const CompensationJob job = testing::load_seed_job("seed_butterfly_job.json");
+  const AxisJob& axis = job.axes[1];
+  const Spline spline = make_spline({.degree = 5, .knot_spacing_samples = 100},
+                                    static_cast<int>(axis.desired.size()));
+  const SampledBasis basis =
+      sample_basis(spline, static_cast<int>(axis.desired.size()), job.sample_time_s, 3);
+  const SampledColumns columns(basis, spline);
+  const LinearSystem g = discretize_zoh(to_state_space(axis.plant), job.sample_time_s);
+  const Eigen::VectorXd target = axis.desired.array() - axis.desired(0);
+  const Eigen::VectorXd initial = Eigen::Vector3d::Zero();  // the path starts at rest
+  const WindowedResult free =
+      solve_windowed(g, columns, spline.control_points(), {{0, 1.0, std::nullopt}}, {target},
+                     initial, {}, {2000, 1000}, 1e-4);
+  ASSERT_EQ(free.status, SolverStatus::kOptimal) << free.message;
+  DerivativeLimits limits;  // below the unconstrained command's peaks
+  const double v_limit = 0.8 * (basis.N(1) * free.p).cwiseAbs().maxCoeff();
+  const double a_limit = 0.7 * (basis.N(2) * free.p).cwiseAbs().maxCoeff();
+  limits.velocity() = v_limit;
+  limits.acceleration() = a_limit;
+  WindowedResult run[2];
+  for (int warm = 0; warm < 2; ++warm) {
+    run[warm] = solve_windowed(g, columns, spline.control_points(), {{0, 1.0, std::nullopt}},
+                               {target}, initial, limits, {2000, 1000, warm == 1}, 1e-4);
+    ASSERT_EQ(run[warm].status, SolverStatus::kOptimal) << run[warm].message;
+  }
+  EXPECT_EQ(run[0].stats.warm_started_windows, 0);
+  EXPECT_GT(run[1].stats.warm_started_windows, 0);
+  EXPECT_LT(run[1].stats.qp_iterations, run[0].stats.qp_iterations);
+  // Equal up to the QP's feasibility tolerance (1e-9 relative): a row violated by less than
+  // that may be enforced in one run and not in the other, and later windows carry the
+  // difference on through the committed coefficients (seen: 5e-9 relative).
+  EXPECT_LE((run[1].p - run[0].p).cwiseAbs().maxCoeff(), 1e-7 * run[0].p.cwiseAbs().maxCoeff());
+  const Eigen::VectorXd v = basis.N(1) * run[1].p, a = basis.N(2) * run[1].p;
+  EXPECT_LE(v.cwiseAbs().maxCoeff(), v_limit * (1 + 1e-9));
+  EXPECT_LE(a.cwiseAbs().maxCoeff(), a_limit * (1 + 1e-9));
+  EXPECT_GE(v.cwiseAbs().maxCoeff(), v_limit * (1 - 1e-6));  // the limits bind
 }
 
 TEST(Lookahead, ProgressIsReportedAndCancelStopsTheJob) {

@@ -1,5 +1,7 @@
 // The limit QP: KKT certificate, agreement with the unconstrained solution when no limit is
 // active, limits held exactly when active, and infeasibility reported by limit and time.
+#include <algorithm>
+
 #include <gtest/gtest.h>
 
 #include "quell/error.hpp"
@@ -79,6 +81,50 @@ TEST(Qp, ActiveLimitsHoldAndTheKktCertificateChecksOut) {
   EXPECT_LE(residual.cwiseAbs().maxCoeff(), 1e-8 * pr.ne.b.cwiseAbs().maxCoeff());
   EXPECT_LE((pr.eq.Q * qp.p - pr.eq.z).cwiseAbs().maxCoeff(),
             1e-14 * pr.eq.Q.cwiseAbs().maxCoeff() * qp.p.cwiseAbs().maxCoeff());
+}
+
+TEST(Qp, WarmStartReachesTheColdStartOptimum) {
+  // The optimum of a strictly convex QP is unique, so a guessed start set may change the path
+  // but not the result. Guesses: the exact active set; and a bad one (half of it, the
+  // opposite bounds at the same samples, which are dependent on or contradict the right ones,
+  // and rows at samples where no limit binds).
+  AxisProblem pr = seed_y_problem();
+  const Eigen::VectorXd unconstrained = solve_equality_constrained(pr.ne, pr.eq).p;
+  Limits limits;
+  limits.command.velocity() = 0.9 * (pr.basis.N(1) * unconstrained).cwiseAbs().maxCoeff();
+  limits.command.acceleration() = 0.8 * (pr.basis.N(2) * unconstrained).cwiseAbs().maxCoeff();
+  KinematicLimitConstraints oracle(pr.basis, pr.g, limits, 1e-4);
+  const ScaledCholesky factor(pr.ne.H);
+  ASSERT_TRUE(factor.ok);
+  QpWorkspace ws;
+  ASSERT_EQ(ws.solve(factor, pr.ne.b, pr.eq, oracle), QpStatus::kOptimal) << ws.message();
+  const Eigen::VectorXd cold = ws.p();
+  const std::vector<long> active(ws.active_ids().begin(), ws.active_ids().end());
+  const int cold_iterations = ws.iterations();
+  ASSERT_GE(active.size(), 2u);
+  const double scale = cold.cwiseAbs().maxCoeff();
+
+  ASSERT_EQ(ws.solve(factor, pr.ne.b, pr.eq, oracle, {}, active), QpStatus::kOptimal);
+  EXPECT_LE((ws.p() - cold).cwiseAbs().maxCoeff(), 1e-10 * scale);
+  EXPECT_EQ(ws.warm_kept(), static_cast<int>(active.size()));
+  EXPECT_LT(ws.iterations(), cold_iterations);
+
+  const long rows = pr.basis.N(0).rows();  // ids: (limit * 2 + lower) * rows + sample
+  std::vector<long> bad;
+  for (std::size_t i = 0; i < active.size(); i += 2) bad.push_back(active[i]);
+  for (const long id : active) {
+    const long block = id / rows, k = id % rows;
+    bad.push_back((block ^ 1) * rows + k);                       // the opposite bound
+    bad.push_back(block * rows + std::min(rows - 1, k + 1500));  // 0.15 s later
+  }
+  ASSERT_EQ(ws.solve(factor, pr.ne.b, pr.eq, oracle, {}, bad), QpStatus::kOptimal);
+  EXPECT_LE((ws.p() - cold).cwiseAbs().maxCoeff(), 1e-10 * scale);
+  EXPECT_LE(oracle.worst_ratio(ws.p()), 1 + 1e-9);
+  std::vector<long> warm_active(ws.active_ids().begin(), ws.active_ids().end());
+  std::vector<long> cold_active = active;
+  std::sort(warm_active.begin(), warm_active.end());
+  std::sort(cold_active.begin(), cold_active.end());
+  EXPECT_EQ(warm_active, cold_active);
 }
 
 TEST(Qp, InfeasibleStartVelocityNamesTheLimitAndTime) {

@@ -41,12 +41,16 @@ struct WindowSignal {
 struct WindowSettings {
   long window_samples = 0;  ///< W
   long commit_samples = 0;  ///< B <= W: commit columns whose support ends in the first B
+  /// Start each window's limit QP from the previous window's active limits (same optimum,
+  /// fewer iterations); false: every window starts cold.
+  bool warm_start = true;
 };
 
 struct WindowStats {
   long windows = 0;
   long cached_windows = 0;  ///< windows that reused the filtered basis of an earlier one
   int qp_iterations = 0;
+  long warm_started_windows = 0;  ///< limit QPs started from a guessed active set
 };
 
 /// Solves one axis window by window. Targets are per signal, full length (deviation form);

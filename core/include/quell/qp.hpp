@@ -2,6 +2,7 @@
 // limits), solved by the dual active-set method of Goldfarb and Idnani (1983).
 #pragma once
 
+#include <span>
 #include <string>
 #include <vector>
 
@@ -26,6 +27,13 @@ class ConstraintOracle {
   /// violation exceeds `tolerance`; -1 when p satisfies every constraint.
   virtual long most_violated(const Eigen::VectorXd& p, double tolerance) = 0;
   virtual LinearConstraint constraint(long id) = 0;
+  /// The same row written into `a` (already sized to the unknowns) and its bound into `c`;
+  /// oracles used in a loop override it to avoid allocating.
+  virtual void constraint_into(long id, Eigen::VectorXd& a, double& c) {
+    LinearConstraint row = constraint(id);
+    a = row.a;
+    c = row.c;
+  }
   /// "limits.command.velocity at t = 0.0123 s (sample 123)".
   virtual std::string describe(long id) const = 0;
 };
@@ -53,5 +61,46 @@ struct QpResult {
 /// minimize p^T H p - 2 b^T p subject to Q p = z and the oracle's inequalities.
 QpResult solve_qp(const NormalEquations& ne, const EqualityConstraints& eq,
                   ConstraintOracle& oracle, const QpSettings& settings = {});
+
+/// The same solver with reusable storage, for many QPs of one size (the windows of a limited
+/// look-ahead solve): once sized it does not allocate, H comes as its (cacheable) factor, and
+/// `warm_start` may guess the active set (e.g. the previous window's, in this window's ids).
+/// A guess only changes the starting point: guessed rows that are dependent are skipped, rows
+/// with negative multipliers are dropped, and the dual active-set method then runs to the
+/// same unique optimum as a cold start.
+class QpWorkspace {
+ public:
+  /// `factor` must be ScaledCholesky(H) with factor.ok.
+  QpStatus solve(const ScaledCholesky& factor, const Eigen::VectorXd& b,
+                 const EqualityConstraints& eq, ConstraintOracle& oracle,
+                 const QpSettings& settings = {}, std::span<const long> warm_start = {});
+
+  const Eigen::VectorXd& p() const { return p_; }  ///< optimum (after kOptimal)
+  int iterations() const { return iterations_; }
+  /// Guessed rows that entered the starting active set and stayed (warm start only).
+  int warm_kept() const { return warm_kept_; }
+  std::span<const long> active_ids() const { return active_ids_; }
+  std::span<const double> active_multipliers() const { return active_multipliers_; }
+  const Eigen::VectorXd& equality_multipliers() const { return lambda_; }
+  const std::string& message() const { return message_; }  ///< for non-optimal results
+
+ private:
+  void reserve(Eigen::Index n);
+  bool directions(const Eigen::LLT<Eigen::MatrixXd>& llt, const Eigen::VectorXd& a);
+  void add_row(const Eigen::LLT<Eigen::MatrixXd>& llt, const Eigen::VectorXd& a, double c, double u,
+               bool equality, long id);
+  void drop_row(Eigen::Index j);
+  bool recompute_multipliers();
+
+  Eigen::Index q_ = 0;         // active rows (equalities first)
+  Eigen::MatrixXd N_, V_, S_;  // scaled rows a_i, H^-1 a_i, Schur complement N^T H^-1 N
+  Eigen::VectorXd c_, u_, x_, x0_, z_, r_, a_, rhs_, p_, lambda_;
+  std::vector<char> equality_;
+  std::vector<long> id_;
+  std::vector<long> active_ids_;
+  std::vector<double> active_multipliers_;
+  int iterations_ = 0, warm_kept_ = 0;
+  std::string message_;
+};
 
 }  // namespace quell

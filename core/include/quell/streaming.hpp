@@ -21,6 +21,7 @@ struct StreamSettings {
   long commit_samples = 1000;      ///< B <= W
   int initial_derivatives = 2;  ///< command derivatives 0..k at t=0 equal the desired's; -1: none
   Limits limits;                ///< command and output velocity/acceleration/jerk limits
+  bool warm_start = true;       ///< see WindowSettings::warm_start
 };
 
 /// One axis. The spline is clamped at the start and uniform after; the stream's end needs no
