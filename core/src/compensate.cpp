@@ -231,8 +231,9 @@ ContourMetrics contour_metrics(const std::vector<AxisResult>& axes) {
     compensated.col(a) = axes[a].predicted_output;
     uncompensated.col(a) = axes[a].uncompensated_output;
   }
-  const Eigen::VectorXd e = contour_errors(path, compensated);
-  const Eigen::VectorXd eu = contour_errors(path, uncompensated);
+  const std::vector<Eigen::VectorXd> errors =
+      contour_errors_batch(path, {&compensated, &uncompensated});
+  const Eigen::VectorXd &e = errors[0], &eu = errors[1];
   return {rms(e), max_abs(e), rms(eu), max_abs(eu)};
 }
 

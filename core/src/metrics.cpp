@@ -45,7 +45,7 @@ class SegmentTree {
  public:
   SegmentTree(const PointSet& path, Eigen::Index vertices)
       : path_(path), dims_(kDims > 0 ? kDims : path.dims), segments_(vertices - 1) {
-    nodes_.reserve(2 * (segments_ / kLeaf + 1));
+    nodes_.reserve(4 * (segments_ / kLeaf + 1));  // leaves hold kLeaf / 2 .. kLeaf segments
     build(0, segments_);
   }
 
@@ -85,29 +85,38 @@ class SegmentTree {
  private:
   static constexpr Eigen::Index kLeaf = 8;
   static constexpr int kMaxDims = 16;
+  static constexpr int kBoxDims = kDims > 0 ? kDims : kMaxDims;  // small nodes for 2-3 axes
   struct Node {
     Eigen::Index first, last;  // segments [first, last)
     int left = -1, right = -1;
-    double lo[kMaxDims], hi[kMaxDims];
+    double lo[kBoxDims], hi[kBoxDims];
   };
 
+  /// Boxes bottom-up: a leaf scans its vertices, a parent joins its children's boxes, so the
+  /// build is O(vertices) instead of O(vertices log vertices).
   int build(Eigen::Index first, Eigen::Index last) {
     const int id = static_cast<int>(nodes_.size());
     nodes_.push_back({first, last});
-    Node& n = nodes_.back();
+    if (last - first > kLeaf) {
+      const Eigen::Index mid = first + (last - first) / 2;
+      const int l = build(first, mid);
+      const int r = build(mid, last);
+      Node& n = nodes_[id];
+      n.left = l;
+      n.right = r;
+      for (int d = 0; d < dims_; ++d) {
+        n.lo[d] = std::min(nodes_[l].lo[d], nodes_[r].lo[d]);
+        n.hi[d] = std::max(nodes_[l].hi[d], nodes_[r].hi[d]);
+      }
+      return id;
+    }
+    Node& n = nodes_[id];
     for (int d = 0; d < dims_; ++d) n.lo[d] = n.hi[d] = path_[first][d];
     for (Eigen::Index v = first; v <= last; ++v)
       for (int d = 0; d < dims_; ++d) {
         n.lo[d] = std::min(n.lo[d], path_[v][d]);
         n.hi[d] = std::max(n.hi[d], path_[v][d]);
       }
-    if (last - first > kLeaf) {
-      const Eigen::Index mid = first + (last - first) / 2;
-      const int l = build(first, mid);
-      const int r = build(mid, last);
-      nodes_[id].left = l;
-      nodes_[id].right = r;
-    }
     return id;
   }
 
@@ -158,10 +167,9 @@ namespace {
 
 /// Exact nearest distances; kDims > 0 fixes the dimension at compile time (2 and 3 are common).
 template <int kDims>
-void contour_errors_impl(const PointSet& path, Eigen::Index nv, const PointSet& points,
-                         Eigen::Index np, Eigen::VectorXd& out) {
+void contour_errors_impl(const PointSet& path, const SegmentTree<kDims>& tree, Eigen::Index nv,
+                         const PointSet& points, Eigen::Index np, Eigen::VectorXd& out) {
   const int dims = path.dims;
-  const SegmentTree<kDims> tree(path, nv);
   Eigen::Index previous_nearest = 0;
   for (Eigen::Index k = 0; k < np; ++k) {
     const double* q = points[k];
@@ -182,29 +190,48 @@ void contour_errors_impl(const PointSet& path, Eigen::Index nv, const PointSet& 
   }
 }
 
+template <int kDims>
+void contour_errors_all(const PointSet& path, Eigen::Index nv,
+                        const std::vector<const Eigen::MatrixXd*>& point_sets,
+                        std::vector<Eigen::VectorXd>& out) {
+  const SegmentTree<kDims> tree(path, nv);  // one tree for every point set
+  for (std::size_t s = 0; s < point_sets.size(); ++s)
+    contour_errors_impl<kDims>(path, tree, nv, PointSet(*point_sets[s]), point_sets[s]->rows(),
+                               out[s]);
+}
+
 }  // namespace
 
-Eigen::VectorXd contour_errors(const Eigen::MatrixXd& path_m, const Eigen::MatrixXd& points_m) {
-  const Eigen::Index nv = path_m.rows(), np = points_m.rows();
+std::vector<Eigen::VectorXd> contour_errors_batch(
+    const Eigen::MatrixXd& path_m, const std::vector<const Eigen::MatrixXd*>& point_sets) {
+  const Eigen::Index nv = path_m.rows();
   const int dims = static_cast<int>(path_m.cols());
-  Eigen::VectorXd out(np);
-  const PointSet path(path_m), points(points_m);
+  std::vector<Eigen::VectorXd> out;
+  for (const Eigen::MatrixXd* points : point_sets) out.emplace_back(points->rows());
+  const PointSet path(path_m);
   if (nv == 1 || dims > 16) {  // degenerate or very many axes: brute force
-    for (Eigen::Index k = 0; k < np; ++k) {
-      double b = point_segment_distance2<0>(points[k], path[0], path[0], dims);
-      for (Eigen::Index i = 0; i + 1 < nv; ++i)
-        b = std::min(b, point_segment_distance2<0>(points[k], path[i], path[i + 1], dims));
-      out(k) = std::sqrt(b);
+    for (std::size_t s = 0; s < point_sets.size(); ++s) {
+      const PointSet points(*point_sets[s]);
+      for (Eigen::Index k = 0; k < point_sets[s]->rows(); ++k) {
+        double b = point_segment_distance2<0>(points[k], path[0], path[0], dims);
+        for (Eigen::Index i = 0; i + 1 < nv; ++i)
+          b = std::min(b, point_segment_distance2<0>(points[k], path[i], path[i + 1], dims));
+        out[s](k) = std::sqrt(b);
+      }
     }
     return out;
   }
   if (dims == 2)
-    contour_errors_impl<2>(path, nv, points, np, out);
+    contour_errors_all<2>(path, nv, point_sets, out);
   else if (dims == 3)
-    contour_errors_impl<3>(path, nv, points, np, out);
+    contour_errors_all<3>(path, nv, point_sets, out);
   else
-    contour_errors_impl<0>(path, nv, points, np, out);  // 1 or 4..16 axes
+    contour_errors_all<0>(path, nv, point_sets, out);  // 1 or 4..16 axes
   return out;
+}
+
+Eigen::VectorXd contour_errors(const Eigen::MatrixXd& path, const Eigen::MatrixXd& points) {
+  return std::move(contour_errors_batch(path, {&points}).front());
 }
 
 }  // namespace quell

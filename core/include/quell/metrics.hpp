@@ -1,6 +1,8 @@
 // Tracking, contour and kinematic metrics (C3 "metrics", "contour").
 #pragma once
 
+#include <vector>
+
 #include <Eigen/Dense>
 
 #include "quell/job.hpp"
@@ -16,6 +18,10 @@ DerivativePeaks finite_difference_peaks(const Eigen::VectorXd& x, double sample_
 /// Distance from each row of `points` (samples x axes) to the polyline through the rows of
 /// `path`. Exact (minimum over all segments), pruned by sorting vertices on the first axis.
 Eigen::VectorXd contour_errors(const Eigen::MatrixXd& path, const Eigen::MatrixXd& points);
+
+/// The same for several point sets against one path (one search tree for all of them).
+std::vector<Eigen::VectorXd> contour_errors_batch(
+    const Eigen::MatrixXd& path, const std::vector<const Eigen::MatrixXd*>& point_sets);
 
 /// First derivative by numpy.gradient's rule (central inside, second-order one-sided edges).
 Eigen::VectorXd gradient(const Eigen::VectorXd& x, double sample_time_s);
