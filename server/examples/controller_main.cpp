@@ -55,7 +55,9 @@ struct StreamOutcome {
   std::string status = "no reply";
   std::string message;
   std::vector<std::vector<double>> commands;  ///< per axis, from sample 0
-  std::vector<double> latency_ms;             ///< per answered segment
+  std::vector<double> latency_ms;             ///< per answered segment, in sequence order
+  double open_ms = 0;                         ///< segment 0: opens the stream
+  double end_ms = 0;                          ///< the end segment: flushes the rest
   long delay_samples = 0;
 };
 
@@ -71,8 +73,13 @@ StreamOutcome run_stream(dds::Controller& controller, const std::vector<Axis>& a
   std::mutex sent_mutex;
   StreamOutcome outcome;
   outcome.commands.resize(axes.size());
+  std::atomic<bool> opened{false}, receiver_done{false};
 
   std::thread receiver([&] {
+    struct Done {
+      std::atomic<bool>& flag;
+      ~Done() { flag = true; }
+    } done{receiver_done};
     const auto wait = std::chrono::milliseconds(static_cast<long>(options.wait_s * 1e3));
     for (long answered = 0; answered < to_send && !interrupted; ++answered) {
       const auto reply = controller.next_command(id, wait);
@@ -86,10 +93,13 @@ StreamOutcome run_stream(dds::Controller& controller, const std::vector<Axis>& a
         const std::lock_guard lock(sent_mutex);
         const auto seq = static_cast<std::size_t>(reply->sequence_number());
         if (seq < sent.size()) {
-          outcome.latency_ms.push_back(
-              std::chrono::duration<double, std::milli>(now - sent[seq]).count());
+          const double ms = std::chrono::duration<double, std::milli>(now - sent[seq]).count();
+          outcome.latency_ms.push_back(ms);
+          if (seq == 0) outcome.open_ms = ms;
+          if (static_cast<long>(seq) + 1 == segments) outcome.end_ms = ms;
         }
       }
+      opened = true;
       outcome.status = reply->status();
       outcome.message = reply->message();
       outcome.delay_samples = reply->delay_samples();
@@ -105,10 +115,19 @@ StreamOutcome run_stream(dds::Controller& controller, const std::vector<Axis>& a
     }
   });
 
-  const Clock::time_point start = Clock::now();
+  Clock::time_point start = Clock::now();
   for (long s = 0; s < to_send && !interrupted; ++s) {
     const long first = s * options.segment_samples;
     const long count = std::min(options.segment_samples, total - first);
+    if (s == 1) {
+      // Like a machine that opens the stream, waits for the service's answer, then starts the
+      // motion: the real-time clock starts with segment 1.
+      while (!opened && !receiver_done && !interrupted) {
+        std::this_thread::sleep_for(std::chrono::microseconds(100));
+      }
+      start = Clock::now() - std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(
+                                 options.rate_hz > 0 ? static_cast<double>(first) / options.rate_hz : 0.0));
+    }
     if (options.rate_hz > 0) {
       // A real controller has the samples of a segment once their time has come.
       std::this_thread::sleep_until(
@@ -212,12 +231,14 @@ int run(const ControllerOptions& options) {
   }
   for (std::thread& t : threads) t.join();
 
-  std::vector<double> all;
+  std::vector<double> all, steady;
   int exit_code = 0;
   json stats = {{"streams", json::array()}};
   for (std::size_t s = 0; s < outcomes.size(); ++s) {
     const StreamOutcome& o = outcomes[s];
     all.insert(all.end(), o.latency_ms.begin(), o.latency_ms.end());
+    // Steady state: without the segment that opens the stream and the one that ends it.
+    if (o.latency_ms.size() > 2) steady.insert(steady.end(), o.latency_ms.begin() + 1, o.latency_ms.end() - 1);
     const bool complete = o.status == "finished" || (options.stop_after_segments >= 0 && o.status == "ok");
     if (!complete) exit_code = 1;
     std::cout << "stream " << s << ": " << o.status << (o.message.empty() ? "" : " (" + o.message + ")")
@@ -228,16 +249,31 @@ int run(const ControllerOptions& options) {
                                 {"command_samples", o.commands.front().size()},
                                 {"delay_samples", o.delay_samples},
                                 {"segments_answered", o.latency_ms.size()},
-                                {"latency_ms", o.latency_ms}});
+                                {"latency_ms", o.latency_ms},
+                                {"open_ms", o.open_ms},
+                                {"end_ms", o.end_ms}});
   }
   stats["latency_ms"] = {{"count", all.size()},
                          {"p50", percentile(all, 0.50)},
                          {"p99", percentile(all, 0.99)},
                          {"max", all.empty() ? 0.0 : *std::max_element(all.begin(), all.end())}};
+  stats["steady_latency_ms"] = {
+      {"count", steady.size()},
+      {"p50", percentile(steady, 0.50)},
+      {"p99", percentile(steady, 0.99)},
+      {"max", steady.empty() ? 0.0 : *std::max_element(steady.begin(), steady.end())}};
   std::cout << std::fixed << std::setprecision(3) << "segment latency over " << all.size()
             << " segments: p50 " << stats["latency_ms"]["p50"].get<double>() << " ms, p99 "
             << stats["latency_ms"]["p99"].get<double>() << " ms, max "
-            << stats["latency_ms"]["max"].get<double>() << " ms\n";
+            << stats["latency_ms"]["max"].get<double>() << " ms\n"
+            << "  steady state (" << steady.size() << " segments, without open and end): p50 "
+            << stats["steady_latency_ms"]["p50"].get<double>() << " ms, p99 "
+            << stats["steady_latency_ms"]["p99"].get<double>() << " ms, max "
+            << stats["steady_latency_ms"]["max"].get<double>() << " ms\n";
+  for (std::size_t s = 0; s < outcomes.size() && s < 8; ++s) {
+    std::cout << "  stream " << s << ": open " << outcomes[s].open_ms << " ms, end "
+              << outcomes[s].end_ms << " ms\n";
+  }
   if (!options.csv.empty() && !outcomes.empty()) {
     write_csv(options.csv, axes, outcomes.front(), sample_time_s);
   }

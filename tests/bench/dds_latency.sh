@@ -22,7 +22,7 @@ for _ in $(seq 100); do grep -q "listening on" "$work/serve.out" 2>/dev/null && 
 
 echo "## stream: seed butterfly, 10 kHz real time, 100-sample segments, $streams stream(s)"
 "$build/bin/quell-controller" --dds-domain "$domain" --streams "$streams" \
-  --stream-id bench --stats-json "$work/stats.json" | tail -1
+  --stream-id bench --stats-json "$work/stats.json" | grep -v "^stream "
 echo "## request/reply: seed butterfly job (2 axes x 10001 samples, 51 control points)"
 for i in $(seq "$requests"); do
   "$build/bin/quell-controller" --dds-domain "$domain" --request "$work/result.json" \
