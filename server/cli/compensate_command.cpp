@@ -78,9 +78,10 @@ int run_compensate(const CompensateOptions& options, std::istream& in, std::ostr
 
   const codec::ResultJsonOptions json_options{.include_desired = options.all_series,
                                               .include_uncompensated_output = options.all_series};
-  const nlohmann::json result_json = codec::result_to_json(
-      result, options.job_id.value_or(default_job_id(options.job_path)), json_options);
-  const std::string text = result_json.dump(options.pretty ? 2 : -1);
+  const std::string job_id = options.job_id.value_or(default_job_id(options.job_path));
+  const std::string text = options.pretty
+                               ? codec::result_to_json(result, job_id, json_options).dump(2)
+                               : codec::result_to_json_text(result, job_id, json_options);
   if (options.output_path) {
     write_file_atomically(*options.output_path, text);
   } else {

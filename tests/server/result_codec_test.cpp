@@ -1,4 +1,5 @@
 // C3 result JSON: exactly the contract's field names, plus the documented extensions.
+#include <cmath>
 #include <set>
 #include <string>
 
@@ -131,6 +132,25 @@ TEST(ResultCodec, DoublesRoundTripThroughText) {
   for (Eigen::Index k = 0; k < 5; ++k) {
     EXPECT_EQ(command[static_cast<std::size_t>(k)].get<double>(), result.axes[0].command[k]) << k;
   }
+}
+
+TEST(ResultCodec, DirectTextParsesToTheSameValueAsTheJsonTree) {
+  CompensationResult result = two_axis_result();
+  result.axes[1].command(2) = std::nan("");  // nlohmann writes null for it; so must the text
+  result.axes[0].baselines = {{"zv", {.rms_error = 0.25, .max_error = 0.5, .command_peak = {}}}};
+  result.solver.message = "a \"quoted\" message";
+  for (const ResultJsonOptions options :
+       {ResultJsonOptions{},
+        ResultJsonOptions{.include_desired = true, .include_uncompensated_output = true}}) {
+    const json tree = parse_json(result_to_json(result, "job \"1\"", options).dump());
+    const json text = parse_json(result_to_json_text(result, "job \"1\"", options));
+    EXPECT_EQ(text, tree);  // exact: every double read back bit for bit
+    EXPECT_TRUE(text["axes"][1]["command"][2].is_null());
+  }
+  CompensationResult failed;  // no axes
+  failed.solver.status = SolverStatus::kInfeasible;
+  EXPECT_EQ(parse_json(result_to_json_text(failed, "f")),
+            parse_json(result_to_json(failed, "f").dump()));
 }
 
 TEST(ResultCodec, SeriesBeyondC3AreOptional) {

@@ -1,4 +1,6 @@
 // quell::CompensationResult -> C3 result JSON.
+#include <charconv>
+#include <cmath>
 #include <string>
 #include <vector>
 
@@ -28,13 +30,27 @@ json metrics_to_json(const AxisMetrics& metrics) {
           {"uncompensated_command_peak", peaks_to_json(metrics.uncompensated_command_peak)}};
 }
 
-json axis_to_json(const AxisResult& axis, const ResultJsonOptions& options) {
+/// The sample series an axis writes, in C3 order.
+struct Series {
+  const char* key;
+  const Eigen::VectorXd* values;
+};
+std::vector<Series> axis_series(const AxisResult& axis, const ResultJsonOptions& options) {
+  std::vector<Series> series{{"command", &axis.command},
+                             {"predicted_output", &axis.predicted_output},
+                             {"control_points", &axis.control_points}};
+  if (options.include_desired) series.push_back({"desired", &axis.desired});
+  if (options.include_uncompensated_output)
+    series.push_back({"uncompensated_output", &axis.uncompensated_output});
+  return series;
+}
+
+/// The axis object; `with_series` false leaves the sample series out (written as text).
+json axis_to_json(const AxisResult& axis, const ResultJsonOptions& options,
+                  bool with_series = true) {
   json zeros = json::array();
   for (const auto& zero : axis.non_minimum_phase_zeros) zeros.push_back({zero.real(), zero.imag()});
   json object = {{"name", axis.name},
-                 {"command", series_to_json(axis.command)},
-                 {"predicted_output", series_to_json(axis.predicted_output)},
-                 {"control_points", series_to_json(axis.control_points)},
                  {"metrics", metrics_to_json(axis.metrics)},
                  {"non_minimum_phase_zeros", std::move(zeros)}};
   if (!axis.baselines.empty()) {
@@ -46,11 +62,29 @@ json axis_to_json(const AxisResult& axis, const ResultJsonOptions& options) {
     }
     object["baselines"] = std::move(baselines);
   }
-  if (options.include_desired) object["desired"] = series_to_json(axis.desired);
-  if (options.include_uncompensated_output) {
-    object["uncompensated_output"] = series_to_json(axis.uncompensated_output);
-  }
+  if (with_series)
+    for (const Series& s : axis_series(axis, options)) object[s.key] = series_to_json(*s.values);
   return object;
+}
+
+/// ,"key":[v0,v1,...] with the shortest text that parses back to each value (as nlohmann
+/// writes it); non-finite values become null, also as nlohmann does.
+void append_series(std::string& out, const Series& series) {
+  out += ",\"";
+  out += series.key;
+  out += "\":[";
+  char buf[32];
+  const Eigen::VectorXd& v = *series.values;
+  for (Eigen::Index k = 0; k < v.size(); ++k) {
+    if (k) out += ',';
+    if (!std::isfinite(v(k))) {
+      out += "null";
+      continue;
+    }
+    const auto [end, ec] = std::to_chars(buf, buf + sizeof buf, v(k));
+    out.append(buf, ec == std::errc() ? end : buf);
+  }
+  out += ']';
 }
 
 json contour_to_json(const ContourMetrics& contour) {
@@ -69,17 +103,12 @@ json solver_to_json(const SolverSummary& solver) {
   return object;
 }
 
-}  // namespace
-
-json result_to_json(const CompensationResult& result, const std::string& job_id,
-                    const ResultJsonOptions& options) {
+/// Everything but "axes".
+json result_without_axes(const CompensationResult& result, const std::string& job_id) {
   const JobStatus status = result.succeeded() ? JobStatus::kSucceeded : JobStatus::kFailed;
-  json axes = json::array();
-  for (const AxisResult& axis : result.axes) axes.push_back(axis_to_json(axis, options));
   json object = {{"job_id", job_id},
                  {"status", enum_to_string(status)},
-                 {"sample_time_s", result.sample_time_s},
-                 {"axes", std::move(axes)}};
+                 {"sample_time_s", result.sample_time_s}};
   if (result.contour) object["contour"] = contour_to_json(*result.contour);
   object["solver"] = solver_to_json(result.solver);
   if (status == JobStatus::kFailed) {
@@ -91,6 +120,39 @@ json result_to_json(const CompensationResult& result, const std::string& job_id,
                         : result.solver.message}};
   }
   return object;
+}
+
+}  // namespace
+
+json result_to_json(const CompensationResult& result, const std::string& job_id,
+                    const ResultJsonOptions& options) {
+  json object = result_without_axes(result, job_id);
+  json axes = json::array();
+  for (const AxisResult& axis : result.axes) axes.push_back(axis_to_json(axis, options));
+  object["axes"] = std::move(axes);
+  return object;
+}
+
+std::string result_to_json_text(const CompensationResult& result, const std::string& job_id,
+                                const ResultJsonOptions& options) {
+  std::size_t values = 0;
+  for (const AxisResult& axis : result.axes)
+    for (const Series& s : axis_series(axis, options))
+      values += static_cast<std::size_t>(s.values->size());
+  std::string out;
+  out.reserve(25 * values + 4096);
+  out += "{\"axes\":[";
+  for (std::size_t a = 0; a < result.axes.size(); ++a) {
+    if (a) out += ',';
+    const std::string small = axis_to_json(result.axes[a], options, false).dump();
+    out.append(small, 0, small.size() - 1);  // an object with "name": drop its closing brace
+    for (const Series& s : axis_series(result.axes[a], options)) append_series(out, s);
+    out += '}';
+  }
+  out += "],";
+  const std::string rest = result_without_axes(result, job_id).dump();
+  out.append(rest, 1, std::string::npos);  // a non-empty object: its members and closing brace
+  return out;
 }
 
 }  // namespace quell::codec

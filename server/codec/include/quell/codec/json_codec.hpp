@@ -66,4 +66,9 @@ struct ResultJsonOptions {
 nlohmann::json result_to_json(const CompensationResult& result, const std::string& job_id,
                               const ResultJsonOptions& options = {});
 
+/// The same as compact JSON text, written directly: the sample series (most of the bytes) go
+/// through std::to_chars instead of a JSON tree. Parses to a value equal to result_to_json's.
+std::string result_to_json_text(const CompensationResult& result, const std::string& job_id,
+                                const ResultJsonOptions& options = {});
+
 }  // namespace quell::codec
