@@ -16,7 +16,7 @@ double max_abs(const Eigen::VectorXd& e);
 DerivativePeaks finite_difference_peaks(const Eigen::VectorXd& x, double sample_time_s);
 
 /// Distance from each row of `points` (samples x axes) to the polyline through the rows of
-/// `path`. Exact (minimum over all segments), pruned by sorting vertices on the first axis.
+/// `path`. Exact (minimum over all segments), pruned by a tree of segment bounding boxes.
 Eigen::VectorXd contour_errors(const Eigen::MatrixXd& path, const Eigen::MatrixXd& points);
 
 /// The same for several point sets against one path (one search tree for all of them).
