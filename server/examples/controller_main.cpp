@@ -23,7 +23,9 @@ using Clock = std::chrono::steady_clock;
 
 std::atomic<bool> interrupted{false};
 
-extern "C" void on_signal(int) { interrupted = true; }
+extern "C" void on_signal(int) {
+  interrupted = true;
+}
 
 json read_json(const std::filesystem::path& path) {
   std::ifstream file(path);
@@ -45,7 +47,8 @@ std::vector<Axis> axes_of(const json& job) {
     a.desired = axis.at("desired").get<std::vector<double>>();
     a.declaration.name(a.name);
     if (axis.contains("plant_id")) a.declaration.plant_id(axis.at("plant_id").get<std::string>());
-    if (axis.contains("plant")) a.declaration.plant().push_back(dds::plant_from_c1(axis["plant"], ""));
+    if (axis.contains("plant"))
+      a.declaration.plant().push_back(dds::plant_from_c1(axis["plant"], ""));
     axes.push_back(std::move(a));
   }
   return axes;
@@ -66,9 +69,8 @@ StreamOutcome run_stream(dds::Controller& controller, const std::vector<Axis>& a
                          const ControllerOptions& options) {
   const long total = static_cast<long>(axes.front().desired.size());
   const long segments = (total + options.segment_samples - 1) / options.segment_samples;
-  const long to_send = options.stop_after_segments >= 0
-                           ? std::min(segments, options.stop_after_segments)
-                           : segments;
+  const long to_send =
+      options.stop_after_segments >= 0 ? std::min(segments, options.stop_after_segments) : segments;
   std::vector<Clock::time_point> sent(static_cast<std::size_t>(segments));
   std::mutex sent_mutex;
   StreamOutcome outcome;
@@ -104,7 +106,8 @@ StreamOutcome run_stream(dds::Controller& controller, const std::vector<Axis>& a
       outcome.message = reply->message();
       outcome.delay_samples = reply->delay_samples();
       if (reply->status() != "ok" && reply->status() != "finished") {
-        if (!reply->error_field().empty()) outcome.message = reply->error_field() + ": " + outcome.message;
+        if (!reply->error_field().empty())
+          outcome.message = reply->error_field() + ": " + outcome.message;
         return;
       }
       for (std::size_t a = 0; a < axes.size() && a < reply->commands().size(); ++a) {
@@ -125,8 +128,9 @@ StreamOutcome run_stream(dds::Controller& controller, const std::vector<Axis>& a
       while (!opened && !receiver_done && !interrupted) {
         std::this_thread::sleep_for(std::chrono::microseconds(100));
       }
-      start = Clock::now() - std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(
-                                 options.rate_hz > 0 ? static_cast<double>(first) / options.rate_hz : 0.0));
+      start = Clock::now() -
+              std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(
+                  options.rate_hz > 0 ? static_cast<double>(first) / options.rate_hz : 0.0));
     }
     if (options.rate_hz > 0) {
       // A real controller has the samples of a segment once their time has come.
@@ -142,7 +146,8 @@ StreamOutcome run_stream(dds::Controller& controller, const std::vector<Axis>& a
       for (const Axis& axis : axes) segment.axes().push_back(axis.declaration);
       segment.options_json(options.options_json);
       segment.lookahead().degree(static_cast<std::int32_t>(options.degree));
-      segment.lookahead().knot_spacing_samples(static_cast<std::int32_t>(options.knot_spacing_samples));
+      segment.lookahead().knot_spacing_samples(
+          static_cast<std::int32_t>(options.knot_spacing_samples));
       segment.lookahead().window_samples(static_cast<std::int32_t>(options.window_samples));
       segment.lookahead().commit_samples(static_cast<std::int32_t>(options.commit_samples));
     }
@@ -226,7 +231,8 @@ int run(const ControllerOptions& options) {
     const std::string id =
         options.streams == 1 ? options.stream_id : options.stream_id + "-" + std::to_string(s);
     threads.emplace_back([&, s, id] {
-      outcomes[static_cast<std::size_t>(s)] = run_stream(controller, axes, sample_time_s, id, options);
+      outcomes[static_cast<std::size_t>(s)] =
+          run_stream(controller, axes, sample_time_s, id, options);
     });
   }
   for (std::thread& t : threads) t.join();
@@ -238,11 +244,14 @@ int run(const ControllerOptions& options) {
     const StreamOutcome& o = outcomes[s];
     all.insert(all.end(), o.latency_ms.begin(), o.latency_ms.end());
     // Steady state: without the segment that opens the stream and the one that ends it.
-    if (o.latency_ms.size() > 2) steady.insert(steady.end(), o.latency_ms.begin() + 1, o.latency_ms.end() - 1);
-    const bool complete = o.status == "finished" || (options.stop_after_segments >= 0 && o.status == "ok");
+    if (o.latency_ms.size() > 2)
+      steady.insert(steady.end(), o.latency_ms.begin() + 1, o.latency_ms.end() - 1);
+    const bool complete =
+        o.status == "finished" || (options.stop_after_segments >= 0 && o.status == "ok");
     if (!complete) exit_code = 1;
-    std::cout << "stream " << s << ": " << o.status << (o.message.empty() ? "" : " (" + o.message + ")")
-              << ", " << o.commands.front().size() << " command samples, delay " << o.delay_samples
+    std::cout << "stream " << s << ": " << o.status
+              << (o.message.empty() ? "" : " (" + o.message + ")") << ", "
+              << o.commands.front().size() << " command samples, delay " << o.delay_samples
               << " samples\n";
     stats["streams"].push_back({{"status", o.status},
                                 {"message", o.message},

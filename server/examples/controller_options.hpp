@@ -17,21 +17,21 @@ struct UsageError : std::runtime_error {
 
 struct ControllerOptions {
   dds::DdsConfig dds;
-  std::filesystem::path job;              ///< C2 job: its axes, plants and sample time
+  std::filesystem::path job;  ///< C2 job: its axes, plants and sample time
   std::optional<std::filesystem::path> request_output;  ///< --request: one request, C3 here
-  std::filesystem::path csv;              ///< stream mode: sample, t, desired and command per axis
-  std::filesystem::path stats_json;       ///< stream mode: latency statistics as JSON
+  std::filesystem::path csv;         ///< stream mode: sample, t, desired and command per axis
+  std::filesystem::path stats_json;  ///< stream mode: latency statistics as JSON
   std::string stream_id = "quell-controller";
-  std::string options_json;               ///< stream settings (TrajectorySegment.options_json)
-  long degree = 0;                        ///< typed look-ahead (0: the service's default)
+  std::string options_json;  ///< stream settings (TrajectorySegment.options_json)
+  long degree = 0;           ///< typed look-ahead (0: the service's default)
   long knot_spacing_samples = 0;
   long window_samples = 0;
   long commit_samples = 0;
   long segment_samples = 100;
-  double rate_hz = 10'000;                ///< pacing of the samples; 0: as fast as possible
-  int streams = 1;                        ///< concurrent streams of the same path
-  long stop_after_segments = -1;          ///< leave without the end segment after this many
-  double wait_s = 10;                     ///< for the service and for each reply
+  double rate_hz = 10'000;        ///< pacing of the samples; 0: as fast as possible
+  int streams = 1;                ///< concurrent streams of the same path
+  long stop_after_segments = -1;  ///< leave without the end segment after this many
+  double wait_s = 10;             ///< for the service and for each reply
 };
 
 /// Throws UsageError.

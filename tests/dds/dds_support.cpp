@@ -9,8 +9,7 @@ dds::DdsConfig controller_config(int domain) {
 }
 
 std::vector<std::string> dds_serve_args(int domain, std::vector<std::string> args) {
-  std::vector<std::string> all{"--dds-domain", std::to_string(domain), "--dds-qos",
-                               QUELL_QOS_FILE};
+  std::vector<std::string> all{"--dds-domain", std::to_string(domain), "--dds-qos", QUELL_QOS_FILE};
   all.insert(all.end(), args.begin(), args.end());
   return all;
 }

@@ -163,7 +163,8 @@ TEST_F(DdsSegmentErrors, InfeasibleLimitsEndTheStreamWithAStatus) {
   // 1 mm in 10 ms needs ~100 mm/s; a 1 mm/s command limit cannot be met.
   dds::TrajectorySegment first = segment("limited", 0, 2000);
   for (auto& axis : first.samples()) {
-    for (std::size_t k = 0; k < axis.size(); ++k) axis[k] = k < 100 ? 0.01 * static_cast<double>(k) : 1.0;
+    for (std::size_t k = 0; k < axis.size(); ++k)
+      axis[k] = k < 100 ? 0.01 * static_cast<double>(k) : 1.0;
   }
   first.options_json(R"({"limits": {"command": {"velocity": 1}}})");
   first.end(true);

@@ -33,10 +33,10 @@ TEST(DdsRequest, ReplyEqualsTheCliSampleForSample) {
   const fs::path job = kSharedTestData / "seed_butterfly_job_small.json";
   const fs::path dds_result = dir.path() / "dds.json";
   const fs::path cli_result = dir.path() / "cli.json";
-  const ProgramRun controller = run_program(
-      QUELL_CONTROLLER_PATH, {"--dds-domain", std::to_string(domain), "--dds-qos", QUELL_QOS_FILE,
-                              "--job", job.string(), "--request", dds_result.string(),
-                              "--stream-id", "seed-small"});
+  const ProgramRun controller =
+      run_program(QUELL_CONTROLLER_PATH,
+                  {"--dds-domain", std::to_string(domain), "--dds-qos", QUELL_QOS_FILE, "--job",
+                   job.string(), "--request", dds_result.string(), "--stream-id", "seed-small"});
   ASSERT_EQ(controller.exit_code, 0) << controller.out << controller.err;
   const ProgramRun cli =
       run_program(QUELL_CLI_PATH, {"compensate", job.string(), "-o", cli_result.string()});
@@ -46,10 +46,12 @@ TEST(DdsRequest, ReplyEqualsTheCliSampleForSample) {
   const json from_cli = json::parse(read_text(cli_result));
   EXPECT_EQ(from_dds.at("status"), "succeeded");
   expect_same_series(from_dds, from_cli);
-  EXPECT_EQ(from_dds["axes"][0]["metrics"]["rms_error"], from_cli["axes"][0]["metrics"]["rms_error"]);
+  EXPECT_EQ(from_dds["axes"][0]["metrics"]["rms_error"],
+            from_cli["axes"][0]["metrics"]["rms_error"]);
 
   // The DDS job went through the REST job queue: REST knows it by the job id DDS returned.
-  const client::Response view = server.get("/api/v1/jobs/" + from_dds.at("job_id").get<std::string>());
+  const client::Response view =
+      server.get("/api/v1/jobs/" + from_dds.at("job_id").get<std::string>());
   ASSERT_EQ(view.status, 200) << view.body;
   EXPECT_EQ(json::parse(view.body).at("status"), "succeeded");
 }
@@ -104,7 +106,8 @@ TEST(DdsRequest, BadRequestsAreRejectedByFieldAndTheServiceGoesOn) {
     std::string field;
   };
   const std::vector<Case> cases{
-      {"nan", [](json& j) { j["axes"][0]["desired"][5] = std::numeric_limits<double>::quiet_NaN(); },
+      {"nan",
+       [](json& j) { j["axes"][0]["desired"][5] = std::numeric_limits<double>::quiet_NaN(); },
        "invalid_field", "axes[0].desired[5]"},
       {"short", [](json& j) { j["axes"][1]["desired"].erase(3); }, "invalid_field",
        "axes[1].desired"},
@@ -114,7 +117,11 @@ TEST(DdsRequest, BadRequestsAreRejectedByFieldAndTheServiceGoesOn) {
          j["axes"][1]["plant_id"] = "no-such-plant";
        },
        "unknown_plant", "axes[1].plant_id"},
-      {"degree", [](json& j) { j["spline"] = {{"degree", 12}}; }, "invalid_field", "spline.degree"},
+      {"degree",
+       [](json& j) {
+         j["spline"] = {{"degree", 12}};
+       },
+       "invalid_field", "spline.degree"},
   };
   for (const Case& c : cases) {
     json spoiled = job;

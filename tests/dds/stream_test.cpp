@@ -105,7 +105,7 @@ TEST(DdsStream, SeedButterflyReproducesTheLimitedLookaheadCli) {
   ASSERT_EQ(controller.exit_code, 0) << controller.out << controller.err;
   const json stream_stats = json::parse(read_text(stats));
   EXPECT_EQ(stream_stats["streams"][0]["delay_samples"], 2000);  // W: the fixed preview delay
-  EXPECT_EQ(stream_stats["latency_ms"]["count"], 101);             // every segment answered
+  EXPECT_EQ(stream_stats["latency_ms"]["count"], 101);           // every segment answered
 
   // The CLI on the same job with the same spline and windows.
   json job = load_job("seed_butterfly_job.json");
@@ -127,7 +127,8 @@ TEST(DdsStream, SeedButterflyReproducesTheLimitedLookaheadCli) {
     for (double v : expected) peak = std::max(peak, std::abs(v));
     // Equal until the batch job's clamped end changes its last windows (the stream has no
     // end to clamp to); tests/core/streaming_test.cpp shows the same bound on the core alone.
-    for (std::size_t k = 0; k < 7000; ++k) worst = std::max(worst, std::abs(streamed[a][k] - expected[k]));
+    for (std::size_t k = 0; k < 7000; ++k)
+      worst = std::max(worst, std::abs(streamed[a][k] - expected[k]));
     EXPECT_LE(worst, 1e-9 * peak) << "axis " << a;
   }
 }
@@ -181,7 +182,8 @@ TEST(DdsStream, AControllerThatLeavesHasItsStreamClosed) {
 TEST(DdsStream, ASilentStreamIsClosedAfterTheTimeout) {
   const int domain = 47;
   TempDir dir;
-  ServerProcess server(dir.path() / "data", dds_serve_args(domain, {"--dds-stream-timeout", "0.5"}));
+  ServerProcess server(dir.path() / "data",
+                       dds_serve_args(domain, {"--dds-stream-timeout", "0.5"}));
   ASSERT_TRUE(server.started()) << server.banner();
   dds::Controller controller(controller_config(domain));
   ASSERT_TRUE(controller.wait_for_service(20s));

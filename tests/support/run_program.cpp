@@ -35,10 +35,10 @@ std::string take_file(const std::filesystem::path& path) {
 ProgramRun run_program(const std::string& program, const std::vector<std::string>& args,
                        const std::string& stdin_path, std::chrono::seconds timeout) {
   static std::atomic<int> counter{0};
-  const std::string stem = (std::filesystem::path(::testing::TempDir()) /
-                            ("quell_run_" + std::to_string(getpid()) + "_" +
-                             std::to_string(counter++)))
-                               .string();
+  const std::string stem =
+      (std::filesystem::path(::testing::TempDir()) /
+       ("quell_run_" + std::to_string(getpid()) + "_" + std::to_string(counter++)))
+          .string();
   const std::string out_path = stem + ".out";
   const std::string err_path = stem + ".err";
   std::vector<std::string> words{program};

@@ -95,8 +95,8 @@ Controller::~Controller() = default;
 bool Controller::wait_for_service(std::chrono::milliseconds timeout) {
   const auto deadline = std::chrono::steady_clock::now() + timeout;
   const auto left = [&] {
-    return std::chrono::duration_cast<std::chrono::milliseconds>(
-        std::max(deadline - std::chrono::steady_clock::now(), std::chrono::steady_clock::duration{}));
+    return std::chrono::duration_cast<std::chrono::milliseconds>(std::max(
+        deadline - std::chrono::steady_clock::now(), std::chrono::steady_clock::duration{}));
   };
   return impl_->result_listener.wait_matched(left()) &&
          impl_->command_listener.wait_matched(left()) &&
@@ -109,9 +109,8 @@ bool Controller::publish_plant(const PlantModel& plant, std::chrono::millisecond
   // write() does not modify the sample; a copy of a large one would cost latency.
   if (!impl_->plant_writer->write(const_cast<PlantModel*>(&plant))) return false;
   const auto ms = timeout.count();
-  return impl_->plant_writer->wait_for_acknowledgments(
-             eprosima::fastrtps::Duration_t(static_cast<int32_t>(ms / 1000),
-                                            static_cast<uint32_t>((ms % 1000) * 1'000'000))) ==
+  return impl_->plant_writer->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(
+             static_cast<int32_t>(ms / 1000), static_cast<uint32_t>((ms % 1000) * 1'000'000))) ==
          ReturnCode_t::RETCODE_OK;
 }
 

@@ -45,9 +45,8 @@ CommandPeak peak_from_json(const json& peak) {
 }
 
 json peak_to_json(const CommandPeak& peak) {
-  return {{"velocity", peak.velocity()},
-          {"acceleration", peak.acceleration()},
-          {"jerk", peak.jerk()}};
+  return {
+      {"velocity", peak.velocity()}, {"acceleration", peak.acceleration()}, {"jerk", peak.jerk()}};
 }
 
 std::string indexed(const std::string& name, std::size_t index) {

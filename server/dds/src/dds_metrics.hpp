@@ -34,7 +34,8 @@ class DdsMetrics {
     for (const auto& [status, count] : segments_) {
       out << "quell_dds_segments_total{status=\"" << status << "\"} " << count << '\n';
     }
-    out << "# HELP quell_dds_segment_seconds_total Time from a segment's arrival to its reply being sent.\n"
+    out << "# HELP quell_dds_segment_seconds_total Time from a segment's arrival to its reply "
+           "being sent.\n"
         << "# TYPE quell_dds_segment_seconds_total counter\n"
         << "quell_dds_segment_seconds_total " << segment_seconds_ << '\n'
         << "# HELP quell_dds_results_total CompensationResults published, by status.\n"

@@ -7,13 +7,13 @@
 
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 
+#include "dds_metrics.hpp"
 #include "quell.h"
 #include "quell/codec/json_codec.hpp"
 #include "quell/dds/convert.hpp"
 #include "quell/dds/match_tracker.hpp"
 #include "quell/error.hpp"
 #include "quell/service/log.hpp"
-#include "dds_metrics.hpp"
 #include "reply_writer.hpp"
 #include "request_handler.hpp"
 #include "stream_router.hpp"
@@ -115,23 +115,22 @@ struct DdsFront::Impl {
 
 void DdsFront::Impl::start() {
   request_listener.data = [this](fdds::DataReader* reader) {
-    take_all<CompensationRequest>(reader, [this](CompensationRequest request,
-                                                 const fdds::SampleInfo& info) {
-      requests.on_request(std::move(request), writer_participant(info.publication_handle));
-    });
+    take_all<CompensationRequest>(
+        reader, [this](CompensationRequest request, const fdds::SampleInfo& info) {
+          requests.on_request(std::move(request), writer_participant(info.publication_handle));
+        });
   };
   // Plants are stored on the listener thread, before the reader acknowledges the sample, so a
   // controller that waited for the acknowledgement can refer to the plant at once.
   plant_listener.data = [this](fdds::DataReader* reader) {
-    take_all<PlantModel>(reader, [this](PlantModel plant, const fdds::SampleInfo&) {
-      store_plant(service, plant);
-    });
+    take_all<PlantModel>(
+        reader, [this](PlantModel plant, const fdds::SampleInfo&) { store_plant(service, plant); });
   };
   trajectory_listener.data = [this](fdds::DataReader* reader) {
-    take_all<TrajectorySegment>(reader, [this](TrajectorySegment segment,
-                                               const fdds::SampleInfo& info) {
-      streams.on_segment(std::move(segment), rtps::iHandle2GUID(info.publication_handle));
-    });
+    take_all<TrajectorySegment>(
+        reader, [this](TrajectorySegment segment, const fdds::SampleInfo& info) {
+          streams.on_segment(std::move(segment), rtps::iHandle2GUID(info.publication_handle));
+        });
   };
   trajectory_listener.matched = [this](const fdds::SubscriptionMatchedStatus& info) {
     if (info.current_count_change < 0) {
@@ -147,13 +146,14 @@ void DdsFront::Impl::start() {
     inbox->requests = &requests;
     inbox->front = this;
   }
-  service.metrics().add_source([weak = std::weak_ptr<Inbox>(inbox)]() -> std::optional<std::string> {
-    const auto box = weak.lock();
-    if (!box) return std::nullopt;
-    const std::lock_guard lock(box->mutex);
-    if (!box->front) return std::nullopt;
-    return box->front->metrics.render(box->front->streams.open_streams());
-  });
+  service.metrics().add_source(
+      [weak = std::weak_ptr<Inbox>(inbox)]() -> std::optional<std::string> {
+        const auto box = weak.lock();
+        if (!box) return std::nullopt;
+        const std::lock_guard lock(box->mutex);
+        if (!box->front) return std::nullopt;
+        return box->front->metrics.render(box->front->streams.open_streams());
+      });
   service.jobs().add_finish_listener(
       [weak = std::weak_ptr<Inbox>(inbox)](const std::string& id, codec::JobStatus) {
         const auto box = weak.lock();
@@ -180,8 +180,12 @@ DdsFront::DdsFront(const DdsConfig& config, service::Service& service, DdsFrontO
   impl_->start();
 }
 
-DdsFront::~DdsFront() { impl_->stop(); }
+DdsFront::~DdsFront() {
+  impl_->stop();
+}
 
-std::size_t DdsFront::open_streams() const { return impl_->streams.open_streams(); }
+std::size_t DdsFront::open_streams() const {
+  return impl_->streams.open_streams();
+}
 
 }  // namespace quell::dds

@@ -50,8 +50,8 @@ const char* topic_name(Topic topic) {
 
 namespace {
 
-constexpr std::array kTopics{Topic::kPlants, Topic::kRequests, Topic::kResults,
-                             Topic::kTrajectory, Topic::kCommands};
+constexpr std::array kTopics{Topic::kPlants, Topic::kRequests, Topic::kResults, Topic::kTrajectory,
+                             Topic::kCommands};
 
 fdds::TypeSupport type_of(Topic topic) {
   switch (topic) {
@@ -91,12 +91,12 @@ Participant::Participant(const DdsConfig& config) : impl_(std::make_unique<Impl>
   fdds::DomainParticipantQos participant_qos;
   if (factory->get_participant_qos_from_profile(config.participant_profile, participant_qos) !=
       ReturnCode_t::RETCODE_OK) {
-    throw std::runtime_error("no DDS participant profile '" + config.participant_profile +
-                             "' in " + qos.string());
+    throw std::runtime_error("no DDS participant profile '" + config.participant_profile + "' in " +
+                             qos.string());
   }
   participant_qos.name(config.name);
-  impl_->participant = factory->create_participant(
-      static_cast<fdds::DomainId_t>(config.domain), participant_qos);
+  impl_->participant =
+      factory->create_participant(static_cast<fdds::DomainId_t>(config.domain), participant_qos);
   if (!impl_->participant) {
     throw std::runtime_error("cannot create a DDS participant on domain " +
                              std::to_string(config.domain));
@@ -106,8 +106,8 @@ Participant::Participant(const DdsConfig& config) : impl_(std::make_unique<Impl>
   for (std::size_t i = 0; i < kTopics.size(); ++i) {
     fdds::TypeSupport type = type_of(kTopics[i]);
     type.register_type(impl_->participant);
-    impl_->topics[i] = impl_->participant->create_topic(topic_name(kTopics[i]), type.get_type_name(),
-                                                        fdds::TOPIC_QOS_DEFAULT);
+    impl_->topics[i] = impl_->participant->create_topic(
+        topic_name(kTopics[i]), type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
   }
   if (!impl_->publisher || !impl_->subscriber ||
       std::find(impl_->topics.begin(), impl_->topics.end(), nullptr) != impl_->topics.end()) {

@@ -8,8 +8,8 @@
 
 #include <fastdds/rtps/common/Guid.h>
 
-#include "quell.h"
 #include "dds_metrics.hpp"
+#include "quell.h"
 #include "quell/service/service.hpp"
 #include "reply_writer.hpp"
 #include "task_queue.hpp"

@@ -6,8 +6,8 @@ namespace quell::dds {
 
 namespace rtps = eprosima::fastrtps::rtps;
 
-StreamRouter::StreamRouter(service::Service& service, ReplyWriter& commands,
-                           DdsMetrics& metrics, StreamRouterOptions options)
+StreamRouter::StreamRouter(service::Service& service, ReplyWriter& commands, DdsMetrics& metrics,
+                           StreamRouterOptions options)
     : service_(service), commands_(commands), metrics_(metrics), options_(options) {
   for (int i = 0; i < std::max(1, options_.threads); ++i) {
     threads_.push_back(std::make_unique<TaskQueue>());
@@ -43,8 +43,9 @@ void StreamRouter::on_segment(TrajectorySegment segment, const rtps::GUID_t& wri
         thread->post([this, shared, writer, arrived] { refuse(*shared, writer, arrived); });
         return;
       }
-      found = streams_.emplace(id, Stream{std::make_shared<StreamSession>(id), thread, writer,
-                                          Clock::now(), false})
+      found = streams_
+                  .emplace(id, Stream{std::make_shared<StreamSession>(id), thread, writer,
+                                      Clock::now(), false})
                   .first;
       service::log_line("info", {{"event", "stream_opened"}, {"stream", id}});
     }

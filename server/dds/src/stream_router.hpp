@@ -15,8 +15,8 @@
 
 #include <fastdds/rtps/common/Guid.h>
 
-#include "quell.h"
 #include "dds_metrics.hpp"
+#include "quell.h"
 #include "quell/service/service.hpp"
 #include "reply_writer.hpp"
 #include "stream_session.hpp"

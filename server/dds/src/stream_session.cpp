@@ -23,7 +23,8 @@ quell::PlantModel resolve_plant(const StreamAxis& axis, const std::string& field
   }
   if (!axis.plant_id().empty()) {
     auto found = plants(axis.plant_id());
-    if (!found) throw InvalidInput(field + ".plant_id", "unknown plant id '" + axis.plant_id() + "'");
+    if (!found)
+      throw InvalidInput(field + ".plant_id", "unknown plant id '" + axis.plant_id() + "'");
     return *found;
   }
   if (axis.plant().empty()) throw InvalidInput(field + ".plant_id", "each axis needs a plant");
@@ -44,15 +45,17 @@ void apply_typed_lookahead(const StreamLookahead& typed, const nlohmann::json& o
     return options.is_object() && options.contains(section) && options[section].is_object() &&
            options[section].contains(key);
   };
-  const auto take = [&](std::int32_t value, const char* name, const char* section,
-                        const char* key, long max, auto& target) {
+  const auto take = [&](std::int32_t value, const char* name, const char* section, const char* key,
+                        long max, auto& target) {
     if (value == 0) return;
     const std::string field = std::string("lookahead.") + name;
     if (in_options(section, key)) {
-      throw InvalidInput(field, std::string("is also given in options_json.") + section + "." + key);
+      throw InvalidInput(field,
+                         std::string("is also given in options_json.") + section + "." + key);
     }
     if (value < 0 || value > max) {
-      throw InvalidInput(field, "must be in [1, " + std::to_string(max) + "], or 0 for the default");
+      throw InvalidInput(field,
+                         "must be in [1, " + std::to_string(max) + "], or 0 for the default");
     }
     target = static_cast<std::remove_reference_t<decltype(target)>>(value);
   };
@@ -128,8 +131,8 @@ void StreamSession::check_samples(const TrajectorySegment& segment) const {
     throw InvalidInput("options_json", "only segment 0 carries the settings");
   }
   if (segment.sample_time_s() != sample_time_s_) {
-    throw InvalidInput("sample_time_s", "must stay " + std::to_string(sample_time_s_) +
-                                            " s for the whole stream");
+    throw InvalidInput("sample_time_s",
+                       "must stay " + std::to_string(sample_time_s_) + " s for the whole stream");
   }
   if (segment.samples().size() != axes_.size()) {
     throw InvalidInput("samples", "has " + std::to_string(segment.samples().size()) +

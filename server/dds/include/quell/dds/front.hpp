@@ -20,7 +20,7 @@ struct DdsFrontOptions {
   std::chrono::milliseconds stream_timeout{10'000};  ///< a silent stream is closed after this
   int stream_threads = 2;                            ///< streams are spread over these
   std::size_t max_streams = 64;                      ///< open at once
-  std::chrono::milliseconds match_wait{2'000};  ///< a reply waits this long for the reader
+  std::chrono::milliseconds match_wait{2'000};       ///< a reply waits this long for the reader
 };
 
 class DdsFront {

@@ -8,15 +8,16 @@
 #include <map>
 #include <mutex>
 
-#include <fastdds/dds/publisher/DataWriterListener.hpp>
 #include <fastdds/rtps/common/Guid.h>
+#include <fastdds/dds/publisher/DataWriterListener.hpp>
 
 namespace quell::dds {
 
 class MatchTracker : public eprosima::fastdds::dds::DataWriterListener {
  public:
-  void on_publication_matched(eprosima::fastdds::dds::DataWriter* writer,
-                              const eprosima::fastdds::dds::PublicationMatchedStatus& info) override;
+  void on_publication_matched(
+      eprosima::fastdds::dds::DataWriter* writer,
+      const eprosima::fastdds::dds::PublicationMatchedStatus& info) override;
 
   /// Waits until a reader of participant `prefix` is matched; false at the timeout.
   bool wait_for(const eprosima::fastrtps::rtps::GuidPrefix_t& prefix,
