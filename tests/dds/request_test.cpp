@@ -6,6 +6,8 @@
 
 #include "dds_support.hpp"
 #include "quell/dds/convert.hpp"
+#include "quell/dds/match_tracker.hpp"
+#include "quell/dds/participant.hpp"
 
 namespace quell::testing {
 namespace {
@@ -163,6 +165,40 @@ TEST(DdsRequest, BadRequestsAreRejectedByFieldAndTheServiceGoesOn) {
   reply = controller.wait_for_result("good", 60s);
   ASSERT_TRUE(reply.has_value());
   EXPECT_EQ(reply->status(), "succeeded") << reply->error_message();
+}
+
+TEST(DdsRequest, APublisherWithoutAResultReaderDoesNotHoldUpOthers) {
+  const int domain = 52;
+  TempDir dir;
+  ServerProcess server(dir.path() / "data", dds_serve_args(domain));
+  ASSERT_TRUE(server.started()) << server.banner();
+  const json job = load_job("seed_butterfly_job_small.json");
+
+  // A participant that only writes requests: nobody will read their results.
+  dds::Participant silent(controller_config(domain));
+  dds::MatchTracker silent_matches;
+  eprosima::fastdds::dds::DataWriter* writer =
+      silent.writer(dds::Topic::kRequests, &silent_matches);
+  ASSERT_TRUE(silent_matches.wait_for_count(1, 20s));
+  for (int i = 0; i < 3; ++i) {
+    dds::CompensationRequest request = dds::request_from_c2(job, "unread-" + std::to_string(i));
+    ASSERT_TRUE(writer->write(&request));
+  }
+
+  dds::Controller controller(controller_config(domain));
+  ASSERT_TRUE(controller.wait_for_service(20s));
+  ASSERT_TRUE(controller.send_request(dds::request_from_c2(job, "read")));
+  const auto reply = controller.wait_for_result("read", 60s);
+  ASSERT_TRUE(reply.has_value());
+  EXPECT_EQ(reply->status(), "succeeded");
+  // The service waited for the silent participant's reader once, not once per request.
+  const std::string log = server.log();
+  std::size_t waits = 0;
+  for (auto at = log.find("dds_reader_missing"); at != std::string::npos;
+       at = log.find("dds_reader_missing", at + 1)) {
+    ++waits;
+  }
+  EXPECT_EQ(waits, 1u) << log;
 }
 
 }  // namespace

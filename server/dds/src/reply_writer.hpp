@@ -2,6 +2,8 @@
 #pragma once
 
 #include <chrono>
+#include <mutex>
+#include <set>
 #include <string>
 
 #include <fastdds/dds/publisher/DataWriter.hpp>
@@ -20,10 +22,16 @@ class ReplyWriter {
   /// Writes `sample`; with `wait`, first waits (bounded) until a reader of participant `to`
   /// is matched, since a volatile writer drops samples for readers it has not matched yet.
   /// `what` and `key` name the reply in log lines.
+  /// A participant whose reader did not appear within the wait is not waited for again: a
+  /// publisher without a reply reader must not hold up the replies to everyone else.
   template <typename Sample>
   void publish(Sample& sample, const eprosima::fastrtps::rtps::GuidPrefix_t& to, bool wait,
                const char* what, const std::string& key) {
-    if (wait && !matches_.wait_for(to, match_wait_)) {
+    if (wait && !gave_up_on(to) && !matches_.wait_for(to, match_wait_)) {
+      {
+        const std::lock_guard lock(mutex_);
+        gave_up_.insert(to);
+      }
       service::log_line("warning", {{"event", "dds_reader_missing"}, {what, key}});
     }
     if (!writer_->write(&sample)) {
@@ -32,9 +40,16 @@ class ReplyWriter {
   }
 
  private:
+  bool gave_up_on(const eprosima::fastrtps::rtps::GuidPrefix_t& to) {
+    const std::lock_guard lock(mutex_);
+    return gave_up_.count(to) != 0;
+  }
+
   eprosima::fastdds::dds::DataWriter* writer_;
   MatchTracker& matches_;
   std::chrono::milliseconds match_wait_;
+  std::mutex mutex_;
+  std::set<eprosima::fastrtps::rtps::GuidPrefix_t> gave_up_;
 };
 
 }  // namespace quell::dds
