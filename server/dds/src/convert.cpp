@@ -1,5 +1,7 @@
 #include "quell/dds/convert.hpp"
 
+#include <limits>
+
 #include "quell/codec/json_codec.hpp"
 #include "quell/error.hpp"
 
@@ -21,6 +23,10 @@ json parse_options(const std::string& text, const std::string& field) {
   return options;
 }
 
+std::string indexed(const std::string& name, std::size_t index) {
+  return name + "[" + std::to_string(index) + "]";
+}
+
 json samples_to_json(const std::vector<double>& samples) {
   // nlohmann keeps NaN and infinity as numbers, so the C2 validator reports them by index.
   json array = json::array();
@@ -28,11 +34,22 @@ json samples_to_json(const std::vector<double>& samples) {
   return array;
 }
 
-std::vector<double> samples_from_json(const json& array) {
+// null is how C3 writes a non-finite value; anything else that is not a number is refused
+// rather than sent as 0 (a typo in a controller's job file must not move an axis).
+std::vector<double> samples_from_json(const json& array, const std::string& field) {
+  if (!array.is_array()) throw InvalidInput(field, "must be an array of numbers");
   std::vector<double> samples;
-  if (!array.is_array()) return samples;
   samples.reserve(array.size());
-  for (const json& value : array) samples.push_back(value.is_number() ? value.get<double>() : 0.0);
+  for (std::size_t k = 0; k < array.size(); ++k) {
+    const json& value = array[k];
+    if (value.is_number()) {
+      samples.push_back(value.get<double>());
+    } else if (value.is_null()) {
+      samples.push_back(std::numeric_limits<double>::quiet_NaN());
+    } else {
+      throw InvalidInput(indexed(field, k), "must be a number");
+    }
+  }
   return samples;
 }
 
@@ -47,10 +64,6 @@ CommandPeak peak_from_json(const json& peak) {
 json peak_to_json(const CommandPeak& peak) {
   return {
       {"velocity", peak.velocity()}, {"acceleration", peak.acceleration()}, {"jerk", peak.jerk()}};
-}
-
-std::string indexed(const std::string& name, std::size_t index) {
-  return name + "[" + std::to_string(index) + "]";
 }
 
 }  // namespace
@@ -139,7 +152,8 @@ CompensationRequest request_from_c2(const json& job, const std::string& request_
   for (const json& axis : job.at("axes")) {
     RequestAxis typed;
     typed.name(axis.value("name", ""));
-    typed.desired(samples_from_json(axis.at("desired")));
+    typed.desired(samples_from_json(axis.at("desired"),
+                                    "axes[" + std::to_string(request.axes().size()) + "].desired"));
     if (axis.contains("plant_id")) typed.plant_id(axis.at("plant_id").get<std::string>());
     if (axis.contains("plant")) typed.plant().push_back(plant_from_c1(axis.at("plant"), ""));
     request.axes().push_back(std::move(typed));
@@ -156,9 +170,11 @@ CompensationResult result_from_c3(const json& c3, const std::string& request_id)
   for (const json& axis : c3.value("axes", json::array())) {
     AxisResult typed;
     typed.name(axis.value("name", ""));
-    typed.command(samples_from_json(axis.value("command", json::array())));
-    typed.predicted_output(samples_from_json(axis.value("predicted_output", json::array())));
-    typed.control_points(samples_from_json(axis.value("control_points", json::array())));
+    typed.command(samples_from_json(axis.value("command", json::array()), "axes[].command"));
+    typed.predicted_output(samples_from_json(axis.value("predicted_output", json::array()),
+                                             "axes[].predicted_output"));
+    typed.control_points(
+        samples_from_json(axis.value("control_points", json::array()), "axes[].control_points"));
     const json metrics = axis.value("metrics", json::object());
     AxisMetrics m;
     m.rms_error(metrics.value("rms_error", 0.0));
