@@ -223,6 +223,8 @@ TEST(DdsStream, SigtermAndSigintDeleteTheParticipant) {
       }
       return mine;
     };
+    // Files of earlier processes that were killed (not ours to judge) are left out.
+    const std::vector<std::string> before = of_domain();
     TempDir dir;
     ServerProcess server(dir.path() / "data", dds_serve_args(domain));
     ASSERT_TRUE(server.started()) << server.banner();
@@ -230,9 +232,16 @@ TEST(DdsStream, SigtermAndSigintDeleteTheParticipant) {
       dds::Controller controller(controller_config(domain));
       ASSERT_TRUE(controller.wait_for_service(20s));
     }
-    EXPECT_FALSE(of_domain().empty()) << "the server's shared-memory files exist while it runs";
+    const auto new_files = [&] {
+      std::vector<std::string> added;
+      for (const std::string& name : of_domain()) {
+        if (std::find(before.begin(), before.end(), name) == before.end()) added.push_back(name);
+      }
+      return added;
+    };
+    EXPECT_FALSE(new_files().empty()) << "the server's shared-memory files exist while it runs";
     EXPECT_EQ(server.stop(signal), 0) << server.log();
-    EXPECT_EQ(of_domain(), std::vector<std::string>{}) << "left in /dev/shm";
+    EXPECT_EQ(new_files(), std::vector<std::string>{}) << "left in /dev/shm";
   }
 }
 
