@@ -1,23 +1,34 @@
-# The quell program (contract C4). Built into ${CMAKE_BINARY_DIR}/bin/quell.
+# The quell program (contract C4). Built into ${CMAKE_BINARY_DIR}/bin/quell. `quell serve` runs
+# quell-serve from the same directory (serve_launcher.hpp says why they are two programs).
+add_library(quell_cli_arguments STATIC arguments.cpp)
+target_link_libraries(quell_cli_arguments PRIVATE quell_warnings)
+
 add_executable(quell
   identify_command.cpp
   main.cpp
   run.cpp
-  arguments.cpp
   compensate_command.cpp
   summary.cpp
+  serve_launcher.cpp)
+target_compile_definitions(quell PRIVATE QUELL_VERSION="${PROJECT_VERSION}")
+target_link_libraries(quell PRIVATE quell_cli_arguments quell::codec quell_warnings)
+
+add_executable(quell-serve
+  serve_main.cpp
   serve_options.cpp
   serve_command.cpp)
 include(GNUInstallDirs)
 # Where `quell serve` looks for the dashboard and the seed data when not told: the source tree
 # first (developer runs), then the installed data directory.
-target_compile_definitions(quell PRIVATE QUELL_VERSION="${PROJECT_VERSION}"
+target_compile_definitions(quell-serve PRIVATE
   QUELL_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   QUELL_INSTALL_DATA_DIR="${CMAKE_INSTALL_FULL_DATADIR}/quell")
-target_link_libraries(quell PRIVATE quell::codec quell::service quell::http quell::dds
-  quell_warnings)
-set_target_properties(quell PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
-install(TARGETS quell RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+target_link_libraries(quell-serve PRIVATE quell_cli_arguments quell::codec quell::service
+  quell::http quell::dds quell_warnings)
+set_target_properties(quell quell-serve PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+# Whatever builds quell (tests, benchmarks) gets a working `quell serve` too.
+add_dependencies(quell quell-serve)
+install(TARGETS quell quell-serve RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 # The dashboard and the seed data beside the program: share/quell/{web,seed_*.json}, where
 # `quell serve` finds them when it runs from an installed prefix (serve_options.cpp).

@@ -7,7 +7,7 @@
 #include "compensate_command.hpp"
 #include "exit_codes.hpp"
 #include "identify_command.hpp"
-#include "serve_command.hpp"
+#include "serve_launcher.hpp"
 
 #ifndef QUELL_VERSION
 #define QUELL_VERSION "unknown"
@@ -33,7 +33,7 @@ struct Runner {
   int operator()(const CompensateOptions& options) const {
     return run_compensate(options, in, out, err);
   }
-  int operator()(const ServeCommand& command) const { return run_serve(command.args, out, err); }
+  int operator()(const ServeCommand& command) const { return exec_serve(command.args, err); }
   int operator()(const UnavailableCommand& command) const {
     err << "error: '" << command.name << "' is not available in this build yet\n";
     return kExitFailure;

@@ -33,10 +33,10 @@ else()
 endif()
 
 if(TARGET quell)
-  # The runtime image's packages, derived from what the program loads (as the image does).
+  # The runtime image's packages, derived from what the programs load (as the image does).
   add_test(NAME docker.runtime_packages
-           COMMAND bash -c "list=$(\"$0\" \"$1\") && echo \"$list\" && grep -qx libstdc++6 <<<\"$list\""
-                   ${docker_dir}/runtime-packages.sh $<TARGET_FILE:quell>)
+           COMMAND bash -c "list=$(\"$0\" \"$1\" \"$2\") && echo \"$list\" && grep -qx libstdc++6 <<<\"$list\" && grep -q '^libfastrtps' <<<\"$list\""
+                   ${docker_dir}/runtime-packages.sh $<TARGET_FILE:quell> $<TARGET_FILE:quell-serve>)
 
   # cmake --install into a temp prefix; a consumer of find_package(quell); installed quell serve.
   add_test(NAME packaging.install_consumer
