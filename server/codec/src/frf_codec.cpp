@@ -23,7 +23,7 @@ std::vector<double> read_numbers(const JsonNode& node, std::size_t max_size) {
   const std::size_t size = node.expect_array(max_size);
   std::vector<double> values;
   values.reserve(size);
-  for (std::size_t i = 0; i < size; ++i) values.push_back(node.element(i).number());
+  for (std::size_t i = 0; i < size; ++i) values.push_back(node.number_at(i));
   return values;
 }
 

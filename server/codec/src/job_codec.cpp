@@ -19,7 +19,7 @@ Eigen::VectorXd read_desired(const JsonNode& desired) {
   const std::size_t size = desired.expect_array(kMaxSamplesPerAxis);
   Eigen::VectorXd samples(static_cast<Eigen::Index>(size));
   for (std::size_t i = 0; i < size; ++i) {
-    samples[static_cast<Eigen::Index>(i)] = desired.element(i).number();
+    samples[static_cast<Eigen::Index>(i)] = desired.number_at(i);
   }
   return samples;
 }

@@ -43,7 +43,7 @@ SplineSpec read_spline(const JsonNode& spline) {
   if (const auto knots = spline.optional("knots")) {
     const std::size_t size = knots->expect_array(kMaxKnots);
     spec.knots.reserve(size);
-    for (std::size_t i = 0; i < size; ++i) spec.knots.push_back(knots->element(i).number());
+    for (std::size_t i = 0; i < size; ++i) spec.knots.push_back(knots->number_at(i));
   }
   if (const auto weights = spline.optional("weights")) {
     const std::size_t size = weights->expect_array(kMaxControlPoints);

@@ -116,6 +116,15 @@ JsonNode JsonNode::element(std::size_t index) const {
   return JsonNode((*value_)[index], join_index(path_, index));
 }
 
+double JsonNode::number_at(std::size_t index) const {
+  const nlohmann::json& element = (*value_)[index];
+  if (element.is_number()) {
+    const double value = element.get<double>();
+    if (std::isfinite(value)) return value;
+  }
+  return this->element(index).number();  // throws with the element's path
+}
+
 double JsonNode::number() const {
   if (!value_->is_number()) fail(expected("number", *value_));
   const double value = value_->get<double>();

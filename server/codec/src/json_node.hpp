@@ -46,6 +46,9 @@ class JsonNode {
   /// emptiness, and returns the size.
   std::size_t expect_array(std::size_t max_size, bool allow_empty = false) const;
   JsonNode element(std::size_t index) const;
+  /// element(index).number() without building the element's path unless it is refused (a
+  /// trajectory has 10^4-10^6 of them).
+  double number_at(std::size_t index) const;
 
   /// A finite number (JSON integer or float).
   double number() const;
