@@ -28,9 +28,12 @@ class Propagators {
  private:
   using Pair = std::pair<Mat, Mat>;  // (A^d, Gamma_d)
 
-  // Gamma_{a+b} = Gamma_a + (A^a)^T Gamma_b A^a.
+  // Gamma_{a+b} = Gamma_a + (A^a)^T Gamma_b A^a. lazyProduct: at 8x8 Eigen would otherwise
+  // take its general (blocked, packing) matrix product, several times slower at this size.
   static Pair combine(const Pair& a, const Pair& b) {
-    return {a.first * b.first, a.second + a.first.transpose() * b.second * a.first};
+    const Mat gamma_b_power = b.second.lazyProduct(a.first);
+    return {a.first.lazyProduct(b.first),
+            a.second + a.first.transpose().lazyProduct(gamma_b_power)};
   }
 
   const Pair& get(int d) {
