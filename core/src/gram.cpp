@@ -6,7 +6,10 @@
 // free responses reduce to the finite-horizon observability Gramian
 //   Gamma_K = sum_{l<K} (A^l)^T C^T C A^l
 // and products of a free response with a simulated one to an adjoint state mu_j(k). Cost:
-// O(E w nx^2) for the simulations plus O(n^2 nx^2) for the pairs, memory O(E + n^2).
+// O(E w nx^2) for the simulations plus O(n^2 nx^2) for the pairs, memory O(E + n^2); with a
+// whole number of samples per uniform knot span the interior columns are shifted copies of one
+// shape, simulated once, and the simulations cost O(m^2 h nx^2) instead.
+#include <cmath>
 #include <map>
 
 #include "fixed_order.hpp"
@@ -53,6 +56,22 @@ class Propagators {
   std::map<int, Pair> cache_;
 };
 
+/// Whether column b of M is column a shifted in time (all interior columns of uniform knots
+/// with a whole number of samples per span). Values are compared to rounding: the basis is
+/// evaluated at different parameters, so shifted copies differ in the last bits (2.6e-14 seen
+/// on values <= 1 at 10^5 samples); treating them as equal changes H by as little.
+bool same_shape(const BandedMatrix& M, const std::vector<int>& start, const std::vector<int>& end,
+                int a, int b) {
+  const int length = end[a] - start[a];
+  if (end[b] - start[b] != length) return false;
+  for (int t = 0; t < length; ++t) {
+    const int ka = start[a] + t, kb = start[b] + t;
+    const double va = M.values(ka, a - M.first_col[ka]), vb = M.values(kb, b - M.first_col[kb]);
+    if (std::abs(va - vb) > 1e-12) return false;
+  }
+  return true;
+}
+
 template <int N>
 Eigen::MatrixXd gram(const LinearSystem& g, const BandedMatrix& M) {
   using Vec = typename detail::Fixed<N>::Vec;
@@ -70,12 +89,33 @@ Eigen::MatrixXd gram(const LinearSystem& g, const BandedMatrix& M) {
       end[j] = k;
     }
   }
-  // Forced responses on each support, and the state each column leaves behind.
-  std::vector<Eigen::Index> offset(n + 1, 0);
-  for (int j = 0; j < n; ++j) offset[j + 1] = offset[j] + std::max(0, end[j] - start[j]);
-  Eigen::VectorXd y(offset[n]);
+  // Columns that are shifted copies of the previous one share its shape: the forced response,
+  // the state it leaves and the adjoint of the forced response are simulated once per shape.
+  std::vector<int> shape(n);
+  for (int j = 0; j < n; ++j)
+    shape[j] = j > 0 && same_shape(M, start, end, j - 1, j) ? shape[j - 1] : j;
+  // Per shape: forced response y on the support and state S left at its end; for a shape that
+  // several columns share, also the adjoint nu(t) = sum_{l >= t} (A^T)^(l - t) C^T y(l) of the
+  // forced response (zero at the end of the support). A column of its own instead runs the
+  // adjoint recursion itself, which needs no storage (non-uniform knots: every column).
+  std::vector<int> uses(n, 0);
+  for (int j = 0; j < n; ++j) ++uses[shape[j]];
+  std::vector<Eigen::Index> offset(n, 0), nu_offset(n, 0);
+  Eigen::Index y_size = 0, nu_size = 0;
+  for (int j = 0; j < n; ++j) {
+    if (shape[j] != j) continue;
+    const int length = std::max(0, end[j] - start[j]);
+    offset[j] = y_size;
+    y_size += length;
+    if (uses[j] > 1) {
+      nu_offset[j] = nu_size;
+      nu_size += (length + 1) * nx;
+    }
+  }
+  Eigen::VectorXd y(y_size), nu(nu_size);
   std::vector<Vec> S(n, Vec::Zero(nx));
   for (int j = 0; j < n; ++j) {
+    if (shape[j] != j) continue;
     Vec s = Vec::Zero(nx);
     for (int k = start[j]; k < end[j]; ++k) {
       const double u = M.values(k, j - M.first_col[k]);
@@ -83,39 +123,84 @@ Eigen::MatrixXd gram(const LinearSystem& g, const BandedMatrix& M) {
       s = A * s + B * u;
     }
     S[j] = s;
+    if (uses[j] < 2) continue;
+    const int length = std::max(0, end[j] - start[j]);
+    Vec m = Vec::Zero(nx);
+    nu.segment(nu_offset[j] + length * nx, nx) = m;
+    for (int t = length; t > 0; --t) {
+      m = At * m + Ct * y(offset[j] + t - 1);
+      nu.segment(nu_offset[j] + (t - 1) * nx, nx) = m;
+    }
   }
+  const auto nu_at = [&](int shape_j, int t) {
+    return nu.segment(nu_offset[shape_j] + t * nx, nx);
+  };
   Propagators<N> prop(g);
+  // tail_j = Gamma_{R - end_j} s_j, the adjoint of column j's free response after its support.
+  // R - end_j grows as j falls, so each Gramian is the previous one extended by one gap:
+  // Gamma_{d + gap} = Gamma_gap + (A^gap)^T Gamma_d A^gap (one product per column instead of
+  // log(d) for each by doubling).
+  std::vector<Vec> tails(n, Vec::Zero(nx));
+  {
+    using Mat = typename detail::Fixed<N>::Mat;
+    Mat gramian = Mat::Zero(nx, nx);
+    int horizon = 0;
+    for (int j = n - 1; j >= 0; --j) {
+      if (R - end[j] != horizon) {
+        const int gap = R - end[j] - horizon;
+        const Mat& power = prop.power(gap);
+        const Mat extended =
+            prop.gramian(gap) + power.transpose().lazyProduct(gramian.lazyProduct(power).eval());
+        gramian = extended;
+        horizon = R - end[j];
+      }
+      tails[j] = gramian.lazyProduct(S[shape[j]]);
+    }
+  }
   Eigen::MatrixXd H = Eigen::MatrixXd::Zero(n, n);
   Vec mu(nx), gvec(nx);
   for (int j = 0; j < n; ++j) {
-    const auto yj = y.segment(offset[j], end[j] - start[j]);
-    // Tail of column j with itself: s_j^T Gamma_{R - end_j} s_j.
-    mu = prop.gramian(R - end[j]).lazyProduct(S[j]);
-    H(j, j) = yj.squaredNorm() + S[j].dot(mu);
-    // Backward over the support: mu_j(k) = C^T y_j(k) + A^T mu_j(k+1), stopping at the ends of
-    // the overlapping earlier columns (end_i in (start_j, end_j]), visited in decreasing i.
+    const int sj = shape[j];
+    const auto yj = y.segment(offset[sj], end[j] - start[j]);
+    // The adjoint of column j is mu_j(k) = nu(k - start_j) + (A^T)^(end_j - k) tail_j.
+    const Vec& tail = tails[j];
+    H(j, j) = yj.squaredNorm() + S[sj].dot(tail);
+    // Overlapping earlier columns (end_i in (start_j, end_j]), in decreasing i: both simulated
+    // on [start_j, end_i), then i free against mu_j(end_i).
+    const auto forced = [&](int i) {
+      const int len = end[i] - start[j];
+      return y.segment(offset[shape[i]] + start[j] - start[i], len).dot(yj.head(len));
+    };
     int i = j - 1;
-    for (int k = end[j];; --k) {
-      for (; i >= 0 && end[i] == k && end[i] > start[j]; --i) {
-        // Overlap: both simulated on [start_j, end_i), then i free against mu_j(end_i).
-        const int len = end[i] - start[j];
-        const double forced =
-            len > 0 ? y.segment(offset[i] + start[j] - start[i], len).dot(yj.head(len)) : 0.0;
-        H(i, j) = H(j, i) = forced + S[i].dot(mu);
+    if (uses[sj] > 1) {
+      for (; i >= 0 && end[i] > start[j]; --i) {
+        mu = nu_at(sj, end[i] - start[j]) +
+             prop.power(end[j] - end[i]).transpose().lazyProduct(tail);
+        H(i, j) = H(j, i) = forced(i) + S[shape[i]].dot(mu);
       }
-      if (k == start[j]) break;
-      mu = At * mu + Ct * yj(k - 1 - start[j]);
+      gvec = nu_at(sj, 0) + prop.power(end[j] - start[j]).transpose().lazyProduct(tail);
+    } else {
+      // Backward over the support: mu_j(k) = C^T y_j(k) + A^T mu_j(k+1), stopping at the ends
+      // of the overlapping earlier columns.
+      mu = tail;
+      for (int k = end[j];; --k) {
+        for (; i >= 0 && end[i] == k && end[i] > start[j]; --i) {
+          H(i, j) = H(j, i) = forced(i) + S[shape[i]].dot(mu);
+        }
+        if (k == start[j]) break;
+        mu = At * mu + Ct * yj(k - 1 - start[j]);
+      }
+      gvec = mu;
     }
     // Columns that ended by start_j are free on all of column j's support and tail:
     // H_ij = s_i^T (A^(start_j - end_i))^T mu_j(start_j).
     int t = start[j];
-    gvec = mu;
     for (; i >= 0; --i) {
       if (end[i] != t) {
         gvec = prop.power(t - end[i]).transpose().lazyProduct(gvec).eval();
         t = end[i];
       }
-      H(i, j) = H(j, i) = S[i].dot(gvec);
+      H(i, j) = H(j, i) = S[shape[i]].dot(gvec);
     }
   }
   return H;

@@ -31,6 +31,17 @@ TEST(FilteredGram, MatchesDenseForSeedPlantsAndUniformKnots) {
   }
 }
 
+TEST(FilteredGram, MatchesDenseWhenInteriorColumnsAreShiftedCopies) {
+  // A whole number of samples per knot span: the interior columns are shifted copies of one
+  // shape and share its simulation (gram.cpp); the boundary columns are shapes of their own.
+  const Spline s = make_spline({.degree = 5, .knot_spacing_samples = 40}, 2001);
+  const SampledBasis b = sample_basis(s, 2001, 1e-3, 3);
+  for (const auto& model : {testing::seed_x(), testing::seed_y()}) {
+    const LinearSystem g = discrete(model, 1e-3);
+    for (int r = 0; r <= 3; ++r) expect_gram_matches_dense(g, b.N(r));
+  }
+}
+
 TEST(FilteredGram, MatchesDenseForNonUniformRationalBasisAndFeedthrough) {
   // A plant with direct feedthrough (D != 0) and a non-uniform NURBS basis with a double knot.
   const PlantModel tf = TransferFunctionModel{{0.5, 30, 900}, {1, 20, 900}};
