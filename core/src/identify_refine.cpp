@@ -42,6 +42,33 @@ Eigen::MatrixXcd pole_jacobian(const Poles& poles, const Eigen::VectorXd& c, con
   return J;
 }
 
+// With the unity-DC-gain constraint the residues solve min |B c - b| subject to g^T c = 1, where
+// g = Phi(dc) moves with the poles: projecting the unconstrained basis (Kaufman) alone gives a
+// wrong direction. The constraint is the limit of a data row of infinite weight, G(dc) = 1 with
+// weight mu: Kaufman's Jacobian of that augmented problem, with mu far above the data rows,
+// is the constrained one (the row goes first, so the Householder QR stays accurate).
+Problem with_dc_row(const Problem& p) {
+  Problem q = p;
+  q.x.insert(q.x.begin(), p.dc_point());
+  const Eigen::Index K = p.g.size();
+  q.g.resize(K + 1);
+  q.g << Complex(1, 0), p.g;
+  q.w.resize(K + 1);
+  q.w << 1e6 * p.w.cwiseProduct(p.g.cwiseAbs()).maxCoeff(), p.w;
+  return q;
+}
+
+// Kaufman's Jacobian of the weighted residual: the pole derivatives projected onto the
+// complement of the weighted basis' range.
+Eigen::MatrixXd projected_jacobian(const Poles& poles, const Eigen::VectorXd& c, const Problem& p) {
+  const Eigen::MatrixXd B = stack(Eigen::MatrixXcd(p.w.asDiagonal() * basis(poles, p.x)));
+  const Eigen::HouseholderQR<Eigen::MatrixXd> qr(B);
+  const Eigen::MatrixXd Q = qr.householderQ() * Eigen::MatrixXd::Identity(B.rows(), B.cols());
+  Eigen::MatrixXd J = stack(pole_jacobian(poles, c, p));
+  J -= Q * (Q.transpose() * J);
+  return J;
+}
+
 // poles + delta, or false when the step leaves the stable region or changes a pole's kind.
 bool step_poles(const Poles& poles, const Eigen::VectorXd& delta, bool discrete, Poles& out) {
   out.clear();
@@ -69,17 +96,13 @@ int refine(Poles& poles, Eigen::VectorXd& c, const Problem& p, bool unity_dc_gai
   double lambda = 1e-3;
   int accepted = 0;
   Poles trial;
+  const Problem augmented = unity_dc_gain ? with_dc_row(p) : Problem{};
   for (int step = 0; step < kMaxSteps && lambda < 1e10; ++step) {
-    // Residual and Kaufman's Jacobian: the pole derivatives projected onto the complement of
-    // the weighted basis' range.
-    const Eigen::MatrixXcd phi = basis(poles, p.x);
-    const Eigen::VectorXd r =
-        stack(Eigen::VectorXcd(p.w.cast<Complex>().cwiseProduct(phi * c.cast<Complex>() - p.g)));
-    const Eigen::MatrixXd B = stack(Eigen::MatrixXcd(p.w.asDiagonal() * phi));
-    const Eigen::HouseholderQR<Eigen::MatrixXd> qr(B);
-    const Eigen::MatrixXd Q = qr.householderQ() * Eigen::MatrixXd::Identity(B.rows(), B.cols());
-    Eigen::MatrixXd J = stack(pole_jacobian(poles, c, p));
-    J -= Q * (Q.transpose() * J);
+    // Residual (its constraint row, if any, is 0) and Jacobian.
+    const Problem& q = unity_dc_gain ? augmented : p;
+    const Eigen::VectorXd r = stack(Eigen::VectorXcd(
+        q.w.cast<Complex>().cwiseProduct(basis(poles, q.x) * c.cast<Complex>() - q.g)));
+    const Eigen::MatrixXd J = projected_jacobian(poles, c, q);
     const Eigen::MatrixXd JtJ = J.transpose() * J;
     const Eigen::VectorXd Jtr = J.transpose() * r;
     bool improved = false;

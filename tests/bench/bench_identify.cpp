@@ -2,6 +2,7 @@
 // the seed's Table 1 X axis with 1 % complex noise; and the Welch H1 estimate of a 120 s record.
 #include <cmath>
 #include <random>
+#include <string>
 
 #include <benchmark/benchmark.h>
 
@@ -28,14 +29,21 @@ quell::FrfData noisy_seed_frf(int points) {
 
 void BM_FitFourModes400Points(benchmark::State& state) {
   const quell::FrfData frf = noisy_seed_frf(400);
-  const quell::FitOptions options{.modes = 4, .refine = state.range(0) != 0};
+  const quell::FitOptions options{
+      .modes = 4, .unity_dc_gain = state.range(1) != 0, .refine = state.range(0) != 0};
   for (auto _ : state) {
     quell::ModalFit fit = quell::fit_modal_model(frf, options);
     benchmark::DoNotOptimize(fit);
   }
-  state.SetLabel(options.refine ? "vector fitting + ML refinement" : "vector fitting only");
+  state.SetLabel(
+      std::string(options.refine ? "vector fitting + ML refinement" : "vector fitting only") +
+      (options.unity_dc_gain ? ", unity DC gain" : ""));
 }
-BENCHMARK(BM_FitFourModes400Points)->Arg(1)->Arg(0)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_FitFourModes400Points)
+    ->Args({1, 0})
+    ->Args({0, 0})
+    ->Args({1, 1})
+    ->Unit(benchmark::kMillisecond);
 
 void BM_EstimateH1(benchmark::State& state) {
   std::mt19937 rng(1);

@@ -2,7 +2,6 @@
 // fitted model is worth to FBS. The true plants are the seed's Table 1 (tests/test_plants.hpp);
 // every noisy case is seeded and prints its figures (the README quotes them).
 #include <algorithm>
-#include <array>
 #include <cmath>
 #include <iostream>
 #include <numbers>
@@ -10,11 +9,11 @@
 
 #include <gtest/gtest.h>
 
+#include "identify_support.hpp"
 #include "quell/error.hpp"
 #include "quell/filter.hpp"
 #include "quell/identify.hpp"
 #include "quell/job.hpp"
-#include "reference.hpp"
 #include "test_plants.hpp"
 
 namespace quell {
@@ -23,69 +22,11 @@ namespace {
 using std::numbers::pi;
 using Complex = std::complex<double>;
 
-std::vector<double> log_spaced(double lo, double hi, int points) {
-  std::vector<double> f(static_cast<std::size_t>(points));
-  for (int i = 0; i < points; ++i) f[i] = lo * std::pow(hi / lo, i / (points - 1.0));
-  return f;
-}
-
-/// G(j 2 pi f) of `model` at `f`, with complex Gaussian noise of `noise` * |G| RMS (seeded).
-FrfData synthetic_frf(const ModalModel& model, const std::vector<double>& f, double noise,
-                      unsigned seed) {
-  std::mt19937 rng(seed);
-  std::normal_distribution<double> normal(0.0, 1.0);
-  FrfData frf;
-  frf.frequency_hz = f;
-  for (double fk : f) {
-    Complex g = modal_response(model, fk);
-    g += noise * std::abs(g) * Complex(normal(rng), normal(rng)) / std::sqrt(2.0);
-    frf.real.push_back(g.real());
-    frf.imag.push_back(g.imag());
-  }
-  return frf;
-}
-
-FrfData seed_frf(const ModalModel& model, double noise, unsigned seed) {
-  return synthetic_frf(model, log_spaced(1, 200, 400), noise, seed);
-}
-
-/// ||G_fit - G_true|| / ||G_true|| at the frequencies `f` that lie in [lo, hi].
-double relative_rms_vs_truth(const ModalModel& fit, const ModalModel& truth,
-                             const std::vector<double>& f, double lo, double hi) {
-  double error = 0, energy = 0;
-  for (double fk : f) {
-    if (fk < lo || fk > hi) continue;
-    const Complex g = modal_response(truth, fk);
-    error += std::norm(modal_response(fit, fk) - g);
-    energy += std::norm(g);
-  }
-  return std::sqrt(error / energy);
-}
-
-/// The same at `points` log-spaced frequencies in [lo, hi] (between the measured ones too).
-double relative_rms_vs_truth(const ModalModel& fit, const ModalModel& truth, double lo, double hi,
-                             int points) {
-  return relative_rms_vs_truth(fit, truth, log_spaced(lo, hi, points), lo, hi);
-}
-
-/// FBS of the small seed job with `models` as the plants, judged on the true (seed) plants:
-/// the RMS tracking error of each axis when its command drives the true plant.
-std::vector<double> fbs_error_on_true_plants(const std::vector<ModalModel>& models) {
-  CompensationJob job = testing::load_seed_job("seed_butterfly_job_small.json");
-  const std::vector<PlantModel> truth = {job.axes[0].plant, job.axes[1].plant};
-  for (std::size_t a = 0; a < job.axes.size(); ++a) job.axes[a].plant = models[a];
-  const CompensationResult res = compensate(job);
-  EXPECT_TRUE(res.succeeded()) << res.solver.message;
-  std::vector<double> rms;
-  for (std::size_t a = 0; a < job.axes.size(); ++a) {
-    const Eigen::VectorXd& u = res.axes[a].command;
-    const LinearSystem g = discretize_zoh(to_state_space(truth[a]), job.sample_time_s);
-    const Eigen::VectorXd y = simulate(g, u.array() - u(0)).array() + u(0);
-    const Eigen::VectorXd e = res.axes[a].desired - y;
-    rms.push_back(std::sqrt(e.squaredNorm() / static_cast<double>(e.size())));
-  }
-  return rms;
-}
+using testing::fbs_error_on_true_plants;
+using testing::log_spaced;
+using testing::relative_rms_vs_truth;
+using testing::seed_frf;
+using testing::synthetic_frf;
 
 void expect_same_mode(const Mode& got, const Mode& want, double rel, const std::string& what) {
   EXPECT_NEAR(got.frequency_hz, want.frequency_hz, rel * want.frequency_hz) << what;
@@ -172,79 +113,6 @@ TEST(FitModal, SeedPlantsWithOnePercentNoiseFitWithinThreePercent) {
     std::cout << "seed " << name << ", 1 % noise: worst FRF error vs truth (10-100 Hz) over 10 "
               << "noise seeds " << worst << "\n";
   }
-}
-
-/// FBS ratios (fitted / true model, judged on the true plants) for noise seeds 1..count.
-std::vector<std::array<double, 2>> fbs_ratios(double noise, unsigned count,
-                                              bool unity_dc_gain = false) {
-  const std::vector<double> with_truth =
-      fbs_error_on_true_plants({testing::seed_x(), testing::seed_y()});
-  std::vector<std::array<double, 2>> ratios;
-  for (unsigned seed = 1; seed <= count; ++seed) {
-    const ModalFit x = fit_modal_model(seed_frf(testing::seed_x(), noise, seed),
-                                       {.modes = 4, .unity_dc_gain = unity_dc_gain});
-    const ModalFit y = fit_modal_model(seed_frf(testing::seed_y(), noise, seed + 1000),
-                                       {.modes = 4, .unity_dc_gain = unity_dc_gain});
-    const std::vector<double> with_fit = fbs_error_on_true_plants({x.model, y.model});
-    ratios.push_back({with_fit[0] / with_truth[0], with_fit[1] / with_truth[1]});
-  }
-  return ratios;
-}
-
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v[v.size() / 2];
-}
-
-// Issue 7: FBS with the fitted model, judged on the true plant, within 1.5x of FBS with the
-// true model. FBS on the seed job leaves ~1.2e-4 of the stroke: a 0.05 % low-frequency gain
-// error alone doubles that, so the FRF must pin the gain below 1..10 Hz to a few 0.01 %. With
-// 0.25 % noise it does for every seed tried; the 1 % case is the next test.
-TEST(FitModal, FbsWithTheFittedModelWithinOneAndAHalfOfTheTrueModel) {
-  const auto ratios = fbs_ratios(0.0025, 10);
-  for (std::size_t i = 0; i < ratios.size(); ++i) {
-    std::cout << "0.25 % noise, seed " << i + 1 << ": FBS ratio x " << ratios[i][0] << ", y "
-              << ratios[i][1] << "\n";
-    EXPECT_LE(ratios[i][0], 1.5) << "seed " << i + 1;
-    EXPECT_LE(ratios[i][1], 1.5) << "seed " << i + 1;
-  }
-}
-
-// With 1 % noise on 400 points the static gain is known to ~0.05 % (1 sigma: about 130 points
-// below 7 Hz, each 0.7 % per component, 0.7 / sqrt(130) = 0.06 %; the fit reaches that), which
-// is as large as FBS's own residual on this job: the 1.5x goal then holds for about half the
-// noise draws (measured over 20: x 12, y 8). Guarded here at the measured level, not the goal.
-TEST(FitModal, FbsAtOnePercentNoiseIsLimitedByTheLowFrequencyGain) {
-  const auto ratios = fbs_ratios(0.01, 10);
-  std::vector<double> x, y;
-  for (const auto& r : ratios) {
-    x.push_back(r[0]);
-    y.push_back(r[1]);
-  }
-  std::cout << "1 % noise, 10 seeds: median FBS ratio x " << median(x) << ", y " << median(y)
-            << "; worst x " << *std::max_element(x.begin(), x.end()) << ", y "
-            << *std::max_element(y.begin(), y.end()) << "\n";
-  EXPECT_LE(median(x), 2.0);
-  EXPECT_LE(median(y), 2.5);
-  for (const auto& r : ratios) EXPECT_LE(std::max(r[0], r[1]), 5.0);
-}
-
-// The same at 1 % noise with the unity-DC-gain option (a position loop's static gain is 1;
-// Table 1 rounds to it): the static gain is no longer estimated, and X meets the 1.5x goal for
-// every seed. Y does not yet (measured: median 1.62, worst 2.31 over these 10 seeds): its
-// remaining error is the low-frequency slope, which unity DC gain does not pin. Guarded at
-// the measured level for Y, at the goal for X.
-TEST(FitModal, FbsAtOnePercentNoiseWithUnityDcGain) {
-  const auto ratios = fbs_ratios(0.01, 10, /*unity_dc_gain=*/true);
-  std::vector<double> y;
-  for (std::size_t i = 0; i < ratios.size(); ++i) {
-    std::cout << "1 % noise, unity DC gain, seed " << i + 1 << ": FBS ratio x " << ratios[i][0]
-              << ", y " << ratios[i][1] << "\n";
-    EXPECT_LE(ratios[i][0], 1.5) << "seed " << i + 1;
-    y.push_back(ratios[i][1]);
-  }
-  EXPECT_LE(median(y), 1.7);
-  EXPECT_LE(*std::max_element(y.begin(), y.end()), 2.5);
 }
 
 struct NoisyCase {
