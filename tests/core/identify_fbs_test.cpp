@@ -204,7 +204,7 @@ void print(const AxisCase& axis, double noise, bool unity, const RatioFigures& r
 const AxisCase kAxes[] = {{"x", testing::seed_x(), 3001}, {"y", testing::seed_y(), 4001}};
 
 // The goal where the measurement holds the information for it: 0.25 % noise (Cramer-Rao
-// expected ratio 1.04 for X and 1.13 for Y without the unity option). Noise seeds not used
+// expected ratio 1.05 for X and 1.11 for Y without the unity option). Noise seeds not used
 // elsewhere; the fit has no settings tuned to any seed.
 TEST(FitFbs, QuarterPercentNoiseMeetsOneAndAHalfOnEveryDraw) {
   for (std::size_t a = 0; a < 2; ++a) {
@@ -216,11 +216,12 @@ TEST(FitFbs, QuarterPercentNoiseMeetsOneAndAHalfOnEveryDraw) {
 }
 
 // At 1 % noise on 400 points the 1.5x goal is out of reach for any unbiased fit on Y: the FRF
-// pins the static gain to 6e-4 (free; FBS needs < 4e-4) and the low-frequency slope to 2 %,
-// and Table 1's Y axis has a DC gain of 1.000285, so the unity option is itself 2.85e-4 off
-// (1.27x alone). Cramer-Rao expected ratios: X 1.68 free, 1.24 unity; Y 2.13 free, 1.54
-// unity. What this asserts is that the fit gets, draw by draw, what the first-order maximum-
-// likelihood estimate of the same measurement gets: nothing is left on the table.
+// pins the static gain to 6e-4 (free; a gain error alone reaches 1.5x at 4e-4) and the
+// low-frequency slope to 2 %, and Table 1's Y axis has a DC gain of 1.000285, so the unity
+// option is itself 2.85e-4 off (1.27x alone). Cramer-Rao expected ratios: X 1.67 free, 1.25
+// unity; Y 2.13 free, 1.65 unity. Measured over these 20 draws, within 1.5x: X 10 free, 19
+// unity; Y 6 free, 9 unity. What this asserts is that the fit gets, draw by draw, what the
+// maximum-likelihood estimate of the same measurement gets: nothing is left on the table.
 TEST(FitFbs, OnePercentNoiseFitIsTheMaximumLikelihoodEstimate) {
   for (const bool unity : {false, true}) {
     for (std::size_t a = 0; a < 2; ++a) {

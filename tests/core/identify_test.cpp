@@ -92,12 +92,12 @@ TEST(FitModal, ClosePairSeparatedByLessThanTheGridSpacing) {
 
 // Issue 7: 1 % complex noise, 400 log-spaced points over 1..200 Hz, 4 modes: the fitted FRF is
 // within 3 % of the true one over 10..100 Hz, on the grid and between its points. Seeded
-// property test over 10 noise realisations per axis.
+// property test over 20 noise realisations per axis.
 TEST(FitModal, SeedPlantsWithOnePercentNoiseFitWithinThreePercent) {
   for (const auto& [name, truth] :
        {std::pair{"x", testing::seed_x()}, std::pair{"y", testing::seed_y()}}) {
     double worst = 0;
-    for (unsigned seed = 1; seed <= 10; ++seed) {
+    for (unsigned seed = 1; seed <= 20; ++seed) {
       const ModalFit fit = fit_modal_model(seed_frf(truth, 0.01, seed), {.modes = 4});
       ASSERT_EQ(fit.model.modes.size(), 4u);
       EXPECT_NO_THROW(quell::validate(PlantModel{fit.model})) << name << " seed " << seed;
@@ -110,15 +110,10 @@ TEST(FitModal, SeedPlantsWithOnePercentNoiseFitWithinThreePercent) {
       EXPECT_LE(dense, 0.03) << reproduce;
       worst = std::max({worst, grid, dense});
     }
-    std::cout << "seed " << name << ", 1 % noise: worst FRF error vs truth (10-100 Hz) over 10 "
+    std::cout << "seed " << name << ", 1 % noise: worst FRF error vs truth (10-100 Hz) over 20 "
               << "noise seeds " << worst << "\n";
   }
 }
-
-struct NoisyCase {
-  const char* name;
-  ModalModel truth;
-};
 
 TEST(FitModal, UnityDcGainIsAConstraint) {
   const ModalFit free_fit = fit_modal_model(seed_frf(testing::seed_y(), 0.01, 3), {.modes = 4});
@@ -323,41 +318,92 @@ TEST(EstimateH1, ValidationNamesTheField) {
   EXPECT_EQ(default_segment_length(120000), 16384);
 }
 
+/// A record of white noise through `truth` (exact ZOH, Ts) with sensor noise of `sensor` times
+/// the output's RMS: (input, measured output).
+std::pair<std::vector<double>, std::vector<double>> excitation_record(const ModalModel& truth,
+                                                                      double ts, std::size_t n,
+                                                                      double sensor,
+                                                                      unsigned seed) {
+  std::vector<double> u = white_noise(n, seed);
+  const LinearSystem g = discretize_zoh(to_state_space(truth), ts);
+  const Eigen::VectorXd y = simulate(g, Eigen::Map<const Eigen::VectorXd>(u.data(), n));
+  const double y_rms = std::sqrt(y.squaredNorm() / static_cast<double>(n));
+  const std::vector<double> noise = white_noise(n, seed + 1);
+  std::vector<double> measured(n);
+  for (std::size_t k = 0; k < n; ++k) measured[k] = y(k) + sensor * y_rms * noise[k];
+  return {std::move(u), std::move(measured)};
+}
+
 // Issue 7, io_data: white noise through a Table 1 plant (exact ZOH) for 120 s at 1 kHz, sensor
-// noise of 0.2 % of the output's RMS (54 dB), Welch H1 with 8192-sample segments, fit in z.
+// noise of 0.2 % of the output's RMS (54 dB), the service's defaults (segment length
+// default_segment_length = 16384, i.e. 0.061 Hz bins; 50 % overlap), fit in z over 1..200 Hz.
+// Three records per axis.
 TEST(EstimateH1, NoiseExcitationThroughSeedPlantsRecoversThem) {
   const double ts = 1e-3;
   const std::size_t n = 120'000;  // 120 s of excitation
-  const NoisyCase cases[] = {{"x", testing::seed_x()}, {"y", testing::seed_y()}};
-  std::vector<ModalModel> fitted;
-  unsigned seed = 10;
-  for (const NoisyCase& c : cases) {
-    const std::vector<double> u = white_noise(n, seed++);
-    const LinearSystem g = discretize_zoh(to_state_space(c.truth), ts);
-    const Eigen::VectorXd y = simulate(g, Eigen::Map<const Eigen::VectorXd>(u.data(), n));
-    const double y_rms = std::sqrt(y.squaredNorm() / static_cast<double>(n));
-    const std::vector<double> noise = white_noise(n, seed++);
-    std::vector<double> measured(n);
-    for (std::size_t k = 0; k < n; ++k) measured[k] = y(k) + 0.002 * y_rms * noise[k];
-    FrfData frf = estimate_frf_h1(u, measured, ts, 8192);
-    frf.band_hz = {1.0, 200.0};
-    const ModalFit fit = fit_modal_model(frf, {.modes = 4});
-    const double error = relative_rms_vs_truth(fit.model, c.truth, 10, 100, 2000);
-    double min_coherence = 1;
-    for (double gamma2 : frf.coherence) min_coherence = std::min(min_coherence, gamma2);
-    std::cout << "io_data " << c.name << ": fit vs H1 " << fit.quality.relative_rms_error
-              << ", vs truth (10-100 Hz) " << error << ", points " << fit.quality.points
-              << ", min coherence " << min_coherence << "\n";
-    EXPECT_LE(error, 0.03) << c.name;
-    fitted.push_back(fit.model);
+  const std::vector<ModalModel> truths = {testing::seed_x(), testing::seed_y()};
+  const std::vector<double> with_truth = fbs_error_on_true_plants(truths);
+  for (unsigned record = 0; record < 3; ++record) {
+    std::vector<ModalModel> fitted;
+    for (std::size_t a = 0; a < 2; ++a) {
+      const auto [u, y] = excitation_record(truths[a], ts, n, 0.002, 100 + 10 * record + 2 * a);
+      FrfData frf = estimate_frf_h1(u, y, ts, default_segment_length(n));
+      frf.band_hz = {1.0, 200.0};
+      const ModalFit fit = fit_modal_model(frf, {.modes = 4});
+      const double error = relative_rms_vs_truth(fit.model, truths[a], 10, 100, 2000);
+      double min_coherence = 1;
+      for (double gamma2 : frf.coherence) min_coherence = std::min(min_coherence, gamma2);
+      std::cout << "io_data "
+                << "xy"[a] << " record " << record << ": fit vs H1 "
+                << fit.quality.relative_rms_error << ", vs truth (10-100 Hz) " << error
+                << ", points " << fit.quality.points << ", min coherence " << min_coherence << "\n";
+      EXPECT_LE(error, 0.03) << "xy"[a] << " record " << record;
+      fitted.push_back(fit.model);
+    }
+    const std::vector<double> with_fit = fbs_error_on_true_plants(fitted);
+    for (std::size_t a = 0; a < 2; ++a) {
+      const double ratio = with_fit[a] / with_truth[a];
+      std::cout << "io_data "
+                << "xy"[a] << " record " << record << ": FBS ratio " << ratio << "\n";
+      EXPECT_LE(ratio, 1.5) << "xy"[a] << " record " << record;
+    }
   }
-  const std::vector<double> with_truth =
-      fbs_error_on_true_plants({testing::seed_x(), testing::seed_y()});
-  const std::vector<double> with_fit = fbs_error_on_true_plants(fitted);
-  for (std::size_t a = 0; a < 2; ++a) {
-    const double ratio = with_fit[a] / with_truth[a];
-    std::cout << "io_data " << cases[a].name << ": FBS rms error ratio " << ratio << "\n";
-    EXPECT_LE(ratio, 1.5) << cases[a].name;
+}
+
+// Why a fit can be far from its H1 estimate yet right: with random excitation, a segment's
+// output holds the response to input before it (leakage) and the Hann window smooths the
+// peak; the estimate's error at a resonance is then a bias that falls about in proportion to
+// the bin width over the half-power band (here 2 zeta f = 2.5 Hz; measured: it halves when the
+// segment doubles). Noise-free, 25 Hz, zeta 0.05 (the integration
+// test's plant, whose 8192-sample record gives the fit 5 % from its H1 estimate), 65536
+// samples at 1 kHz so that the averages leave mostly the bias. The coherence drops where the
+// bias is, so the fit's coherence weights discount it: the model stays close to the truth.
+TEST(EstimateH1, WindowBiasAtAResonanceIsTheEstimatesNotTheFits) {
+  const double ts = 1e-3;
+  const ModalModel truth = testing::single_mode(25, 0.05);
+  const LinearSystem zoh = discretize_zoh(to_state_space(truth), ts);
+  const auto [u, y] = excitation_record(truth, ts, 65536, 0.0, 7);
+  double previous_bias = 0;
+  for (const int length : {1024, 2048, 4096}) {
+    const FrfData frf = estimate_frf_h1(u, y, ts, length);
+    // The estimate's error at the bin nearest the resonance.
+    std::size_t peak = 0;
+    for (std::size_t k = 0; k < frf.frequency_hz.size(); ++k) {
+      if (std::abs(frf.frequency_hz[k] - 25) < std::abs(frf.frequency_hz[peak] - 25)) peak = k;
+    }
+    const Complex want = frequency_response(zoh, frf.frequency_hz[peak]);
+    const double bias = std::abs(Complex(frf.real[peak], frf.imag[peak]) - want) / std::abs(want);
+    const ModalFit fit = fit_modal_model(frf, {.modes = 1});
+    const double error = relative_rms_vs_truth(fit.model, truth, 1, 500, 2000);
+    std::cout << "segment " << length << ": H1 error at the peak " << bias << ", fit vs H1 "
+              << fit.quality.relative_rms_error << ", fit vs truth " << error << ", beta "
+              << fit.model.modes[0].beta << "\n";
+    EXPECT_LE(error, 0.01) << length;
+    EXPECT_LT(error, fit.quality.relative_rms_error) << length;
+    if (previous_bias > 0) {
+      EXPECT_LT(bias, 0.6 * previous_bias) << length;
+    }
+    previous_bias = bias;
   }
 }
 
