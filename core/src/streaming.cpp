@@ -134,11 +134,19 @@ struct StreamingCompensator::Impl {
     engine->append(per_signal, static_cast<long>(desired.size()));
   }
 
-  SolverStatus run(std::vector<double>& command, long due) {
-    if (!engine->run_available(result)) {
-      message = result.message;
-      return result.status;
-    }
+  // A window that failed in work_ahead(): reported by the next push or finish.
+  SolverStatus failed = SolverStatus::kOptimal;
+
+  SolverStatus fail() {
+    message = result.message;
+    failed = result.status;
+    return failed;
+  }
+
+  /// Runs the windows the samples now due need (all of them once the stream has ended).
+  SolverStatus run(std::vector<double>& command, long due, bool all = false) {
+    if (failed != SolverStatus::kOptimal) return failed;
+    if (!(all ? engine->run_available(result) : engine->run_until(due, result))) return fail();
     due = std::min(due, engine->final_samples());
     for (; emitted < due; ++emitted) command.push_back(u0 + engine->command(0, emitted));
     engine->release_before(emitted);
@@ -184,7 +192,21 @@ SolverStatus StreamingCompensator::finish(std::vector<double>& command) {
       s.last_desired);
   s.feed(hold);
   s.engine->finish(s.columns.columns_for(s.engine->received()));
-  return s.run(command, received);
+  return s.run(command, received, true);
+}
+
+bool StreamingCompensator::work_ahead() {
+  Impl& s = *impl_;
+  if (!s.engine || s.failed != SolverStatus::kOptimal) return false;
+  bool ran = false;
+  if (!s.engine->run_one_ready(s.result, ran)) {
+    s.fail();
+    return false;
+  }
+  // The first windows of a stream have layouts no earlier window built; a few ahead suffice
+  // to reach the layout that repeats for the rest of the stream.
+  constexpr int kWindowsAhead = 4;
+  return ran || s.engine->prebuild(kWindowsAhead);
 }
 
 long StreamingCompensator::delay_samples() const {

@@ -13,6 +13,7 @@
 #include <map>
 #include <memory>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "fixed_order.hpp"
@@ -197,6 +198,13 @@ class WindowEngine {
   /// No more samples; the spline has `columns` columns in all.
   virtual void finish(long columns) = 0;
   virtual bool run_available(WindowedResult& out) = 0;
+  /// Runs the windows that commit samples before `samples` (as far as the data allows).
+  virtual bool run_until(long samples, WindowedResult& out) = 0;
+  /// Runs one window whose samples have all arrived; false when there is none.
+  virtual bool run_one_ready(WindowedResult& out, bool& ran) = 0;
+  /// Builds the matrices of one of the next `windows` windows that no window built yet (the
+  /// first ones of a stream, cold); false when they are all built. Changes no result.
+  virtual bool prebuild(int windows) = 0;
   virtual long final_samples() const = 0;
   virtual long received() const = 0;
   virtual double command(int order, long k) const = 0;
@@ -287,7 +295,11 @@ class WindowSolver : public WindowEngine {
 
   /// Runs every window the samples so far allow; false on a solver failure.
   bool run_available(WindowedResult& out) override {
-    while (committed_ < n_) {
+    return run_until(std::numeric_limits<long>::max(), out);
+  }
+
+  bool run_until(long samples, WindowedResult& out) override {
+    while (committed_ < n_ && k0_ < samples) {
       const long R = end_;  // LONG_MAX while the stream goes on
       if (k0_ + settings_.window_samples > received_ && received_ < R) return true;
       if (progress_ && R < std::numeric_limits<long>::max() &&
@@ -301,11 +313,52 @@ class WindowSolver : public WindowEngine {
     return true;
   }
 
+  bool run_one_ready(WindowedResult& out, bool& ran) override {
+    ran = committed_ < n_ && (k0_ + settings_.window_samples <= received_ || received_ >= end_);
+    return !ran || window(out);
+  }
+
+  bool prebuild(int windows) override {
+    Plan plan{k0_, committed_};
+    for (int i = 0; i < windows && plan.committed < n_; ++i) {
+      plan = next_plan(plan.k0, plan.committed);
+      if (plan.k1 == end_) return false;  // the last window: built when it runs
+      Layout& layout = plan_layout_;
+      make_layout(layout, plan.k0, plan.k1, plan.committed, plan.c1, plan.kc0);
+      layout.last = false;
+      layout.commit = plan.next - plan.committed;
+      if (layout.cacheable ? cache_.count(layout) != 0 : prebuilt_.count(plan.k0) != 0) {
+        plan = {plan.k0_next, plan.next};
+        continue;
+      }
+      CachedWindow w = build_window(plan.k0, plan.k1, plan.committed, plan.c1, plan.kc0, plan.next,
+                                    plan.k0_next);
+      if (layout.cacheable)
+        cache_.emplace(layout, std::move(w));
+      else
+        prebuilt_.emplace(plan.k0, Prebuilt{plan, std::move(w)});
+      return true;
+    }
+    return false;
+  }
+
  private:
-  bool window(WindowedResult& out) {
+  /// Where a window starts and ends, its free, known and committed columns.
+  struct Plan {
+    long k0 = 0, committed = 0;  // the window starts here with these columns committed
+    long k1 = 0, c1 = 0, kc0 = 0, next = 0, k0_next = 0;
+    bool operator==(const Plan&) const = default;
+  };
+  struct Prebuilt {
+    Plan plan;
+    CachedWindow window;
+  };
+
+  Plan next_plan(long k0, long committed) const {
+    Plan p{k0, committed};
     const long R = end_;
-    const long k0 = k0_, committed = committed_;
-    const long k1 = std::min(R, k0 + settings_.window_samples);
+    p.k1 = std::min(R, k0 + settings_.window_samples);
+    const long k1 = p.k1;
     // Free columns [committed, c1): those with at least one knot span of their support in
     // [k0, k1). A column that only grazes the window end barely moves its output and would
     // make the window's normal matrix singular; it stays free for the next window.
@@ -320,7 +373,16 @@ class WindowSolver : public WindowEngine {
     long next = committed + 1;
     while (next < c1 && cols_.end(next) <= k0 + settings_.commit_samples) ++next;
     if (k1 == R) next = n_;
-    const long k0_next = next < n_ ? cols_.start(next) : R;
+    p.c1 = c1, p.kc0 = kc0, p.next = next;
+    p.k0_next = next < n_ ? cols_.start(next) : R;
+    return p;
+  }
+
+  bool window(WindowedResult& out) {
+    const long R = end_;
+    const Plan plan = next_plan(k0_, committed_);
+    const long k0 = plan.k0, committed = plan.committed, k1 = plan.k1, c1 = plan.c1, kc0 = plan.kc0,
+               next = plan.next, k0_next = plan.k0_next;
 
     Layout& layout = layout_;  // reused: steady-state windows allocate nothing
     make_layout(layout, k0, k1, committed, c1, kc0);
@@ -332,11 +394,16 @@ class WindowSolver : public WindowEngine {
     if (it != cache_.end()) {
       win = &it->second;
       ++out.stats.cached_windows;
+    } else if (auto pre = layout.cacheable ? prebuilt_.end() : prebuilt_.find(k0);
+               pre != prebuilt_.end() && pre->second.plan == plan) {
+      fresh = std::move(pre->second.window);  // built ahead for this very window
+      win = &fresh;
     } else {
       fresh = build_window(k0, k1, committed, c1, kc0, next, k0_next);
       win = layout.cacheable ? &cache_.emplace(layout, std::move(fresh)).first->second : &fresh;
     }
     ++out.stats.windows;
+    if (!prebuilt_.empty()) prebuilt_.erase(prebuilt_.begin(), prebuilt_.upper_bound(k0));
 
     // Effect of the past on this window: carried states plus the overlapping known columns.
     const long len = k1 - k0, nf = c1 - committed;
@@ -434,30 +501,58 @@ class WindowSolver : public WindowEngine {
     return s;
   }
 
-  CachedWindow build_window(long k0, long k1, long c0, long c1, long kc0, long next,
-                            long k0_next) const {
+  /// column_response through a memo per (order, shape, samples started before k0): columns
+  /// of one shape id are exact shifts of each other, so their responses from rest at k0 are
+  /// the same numbers (the same arithmetic) shifted by where they start, and a window's build
+  /// copies them instead of running the plant once per column.
+  void response_into(int order, long j, long k0, long k1, Eigen::Ref<Eigen::VectorXd> y) {
+    const long len = k1 - k0, shape = cols_.shape(j), offset = cols_.start(j) - k0;
+    const long W = settings_.window_samples;
+    if (shape == 0 || len > W || cols_.end(j) - cols_.start(j) >= W) {
+      y = column_response(order, j, k0, k1);
+      return;
+    }
+    const long from = std::max(cols_.start(j), k0), lead = std::min(from - k0, len);
+    auto [memo, fresh] = responses_.try_emplace({order, shape, std::min(offset, 0L)});
+    if (fresh) memo->second = column_response(order, j, from, from + W);
+    y.head(lead).setZero();
+    y.tail(len - lead) = memo->second.head(len - lead);
+  }
+
+  CachedWindow build_window(long k0, long k1, long c0, long c1, long kc0, long next, long k0_next) {
     CachedWindow w;
     const long len = k1 - k0, nf = c1 - c0, nk = c0 - kc0, nx = g_.order();
+    // The last window leaves no state for a next one: its advance matrices stay zero.
+    const bool last = k1 == end_;
     w.ne.H = Eigen::MatrixXd::Zero(nf, nf);
     for (const WindowSignal& sig : signals_) {
-      Eigen::MatrixXd F(len, nf), K(len, nk), M(nx, next - kc0);
-      for (long j = c0; j < c1; ++j) F.col(j - c0) = column_response(sig.order, j, k0, k1);
-      for (long j = kc0; j < c0; ++j) K.col(j - kc0) = column_response(sig.order, j, k0, k1);
-      for (long j = kc0; j < next; ++j) M.col(j - kc0) = column_state(sig.order, j, k0, k0_next);
+      Eigen::MatrixXd F(len, nf), K(len, nk), M = Eigen::MatrixXd::Zero(nx, next - kc0);
+      for (long j = c0; j < c1; ++j) response_into(sig.order, j, k0, k1, F.col(j - c0));
+      for (long j = kc0; j < c0; ++j) response_into(sig.order, j, k0, k1, K.col(j - kc0));
+      for (long j = kc0; j < next && !last; ++j)
+        M.col(j - kc0) = column_state(sig.order, j, k0, k0_next);
       if (sig.weight != 0) w.ne.H.noalias() += sig.weight * sig.weight * (F.transpose() * F);
       w.filtered.push_back(std::move(F));
       w.known_response.push_back(std::move(K));
       w.advance_input.push_back(std::move(M));
     }
     w.factor = std::make_unique<ScaledCholesky>(w.ne.H);
-    w.free_response.resize(len, nx);
-    Eigen::RowVectorXd CA = g_.C;  // C A^i
-    for (long i = 0; i < len; ++i) {
-      w.free_response.row(i) = CA;
-      CA = (CA * g_.A).eval();
+    if (powers_.rows() < len) {  // C A^i, i < len: the same for every window
+      const long have = powers_.rows();
+      Eigen::RowVectorXd CA = have == 0 ? Eigen::RowVectorXd(g_.C) : powers_.row(have - 1);
+      if (have > 0) CA = (CA * g_.A).eval();
+      powers_.conservativeResize(len, nx);
+      for (long i = have; i < len; ++i) {
+        powers_.row(i) = CA;
+        CA = (CA * g_.A).eval();
+      }
     }
-    w.advance_state = Eigen::MatrixXd::Identity(nx, nx);
-    for (long i = k0; i < k0_next; ++i) w.advance_state = (g_.A * w.advance_state).eval();
+    w.free_response = powers_.topRows(len);
+    w.advance_state = Eigen::MatrixXd::Zero(nx, nx);
+    if (!last) {
+      w.advance_state = Eigen::MatrixXd::Identity(nx, nx);
+      for (long i = k0; i < k0_next; ++i) w.advance_state = (g_.A * w.advance_state).eval();
+    }
     for (int r = 1; r <= 3; ++r) {
       if (!command_limits_.by_order[r - 1]) continue;
       // Row k: the band of columns first_column(k) .. + degree, of which the free ones go
@@ -582,6 +677,12 @@ class WindowSolver : public WindowEngine {
   const std::function<bool(double)> progress_;
   const long degree_plus_1_;  // knot spans in a column's support
   std::map<Layout, CachedWindow> cache_;
+  // Windows whose columns have no shape id (the clamped start), built ahead by prebuild():
+  // by their first sample, used once.
+  std::map<long, Prebuilt> prebuilt_;
+  // Per (order, shape, offset <= 0) the response of such a column from rest; C A^i by rows.
+  std::map<std::tuple<int, long, long>, Eigen::VectorXd> responses_;
+  Eigen::MatrixXd powers_;
   // Stream position: targets from buffer_base_, coefficients from p_base_.
   std::vector<std::vector<double>> buffer_;
   long buffer_base_ = 0, received_ = 0, end_ = std::numeric_limits<long>::max();
@@ -595,7 +696,7 @@ class WindowSolver : public WindowEngine {
     bool upper;
     long sample;  // absolute
   };
-  Layout layout_;
+  Layout layout_, plan_layout_;
   std::vector<Eigen::VectorXd> offsets_, limit_offsets_;
   Eigen::VectorXd b_, bs_, residual_, pf_, state_next_;
   WindowLimits oracle_;

@@ -79,8 +79,10 @@ std::vector<double> path(long samples) {
 }
 
 /// Allocations while streaming samples [warm_up, total) in pushes of 100, after `warm_up`
-/// samples have filled the layout cache and sized every workspace.
-long steady_state_allocations(const StreamSettings& settings, long warm_up, long total) {
+/// samples have filled the layout cache and sized every workspace; with `ahead`, the windows
+/// are solved by work_ahead() between the pushes (as `quell serve` does).
+long steady_state_allocations(const StreamSettings& settings, long warm_up, long total,
+                              bool ahead = false) {
   const std::vector<double> x = path(total);
   std::vector<double> command;
   command.reserve(static_cast<std::size_t>(total));
@@ -93,6 +95,8 @@ long steady_state_allocations(const StreamSettings& settings, long warm_up, long
     if (status != SolverStatus::kOptimal) {
       ADD_FAILURE() << "sample " << k << ": " << c.message();
       return -1;
+    }
+    while (ahead && c.work_ahead()) {
     }
   }
   const long counted = g_allocations - before;
@@ -138,6 +142,17 @@ TEST(Allocation, StreamingWindowsWithBindingLimitsAllocateNothing) {
   s.limits.command.velocity() = 28.0;
   s.limits.command.acceleration() = 230.0;
   EXPECT_EQ(steady_state_allocations(s, 30'000, 130'000), 0);
+}
+
+TEST(Allocation, StreamingWindowsWorkedAheadAllocateNothing) {
+#ifndef QUELL_COUNT_MALLOC
+  GTEST_SKIP() << "malloc is not replaceable in this build (sanitizer or not glibc)";
+#endif
+  StreamSettings s = bench_settings();
+  EXPECT_EQ(steady_state_allocations(s, 30'000, 130'000, true), 0);
+  s.limits.command.velocity() = 28.0;
+  s.limits.command.acceleration() = 230.0;
+  EXPECT_EQ(steady_state_allocations(s, 30'000, 130'000, true), 0);
 }
 
 }  // namespace

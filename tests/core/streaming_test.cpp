@@ -103,6 +103,53 @@ TEST(Streaming, LimitsHold) {
   EXPECT_LE(vmax, 60.0 * 1.001);  // central differences of a spline held to 60 mm/s
 }
 
+/// The command of a stream pushed in 100-sample segments, with work_ahead() run until it has
+/// nothing left after every push when `ahead`; `steps` counts the steps that did something.
+std::vector<double> stream_ahead(const PlantModel& plant, const StreamSettings& s,
+                                 const Eigen::VectorXd& x, bool ahead, long& steps) {
+  StreamingCompensator c(plant, s);
+  std::vector<double> command;
+  for (long k = 0; k < x.size(); k += 100) {
+    const long n = std::min<long>(100, x.size() - k);
+    EXPECT_EQ(c.push(std::span<const double>(x.data() + k, n), command), SolverStatus::kOptimal)
+        << c.message();
+    for (int i = 0; ahead && c.work_ahead(); ++i) {
+      ++steps;
+      if (i > 100) {
+        ADD_FAILURE() << "work_ahead() never runs out of work";
+        break;
+      }
+    }
+  }
+  EXPECT_EQ(c.finish(command), SolverStatus::kOptimal) << c.message();
+  return command;
+}
+
+TEST(Streaming, WorkingAheadChangesNoCommand) {
+  // The same windows solved between pushes (and the first ones built before their samples
+  // arrive) give the same numbers: bit for bit, with and without binding limits.
+  const CompensationJob job = testing::load_seed_job("seed_butterfly_limits_job.json");
+  StreamSettings s = seed_stream_settings();
+  s.knot_spacing_samples = 100;
+  for (const bool limits : {false, true}) {
+    if (limits) {
+      s.limits.command.velocity() = 60.0;
+      s.limits.command.acceleration() = 4500.0;
+    }
+    long steps = 0, none = 0;
+    const std::vector<double> plain =
+        stream_ahead(job.axes[0].plant, s, job.axes[0].desired, false, none);
+    const std::vector<double> ahead =
+        stream_ahead(job.axes[0].plant, s, job.axes[0].desired, true, steps);
+    ASSERT_EQ(plain.size(), 10001u);
+    EXPECT_EQ(ahead, plain) << "limits " << limits;
+    // Windows start every B - degree x h = 500 samples here (the next window starts where the
+    // first uncommitted column does): the 17 at k0 = 0 .. 8000 have all their samples before
+    // the end and were solved ahead; the first two layouts were built ahead.
+    EXPECT_EQ(steps, 17 + 2) << "limits " << limits;
+  }
+}
+
 TEST(Streaming, RejectsAWindowShorterThanOneSupport) {
   StreamSettings s = seed_stream_settings();
   s.window_samples = 1000;  // support is 6 x 200 samples
