@@ -34,6 +34,7 @@ add_library(quell_dds
   src/request_handler.cpp
   src/stream_router.cpp
   src/stream_session.cpp
+  src/strand_pool.cpp
   src/controller.cpp)
 add_library(quell::dds ALIAS quell_dds)
 target_include_directories(quell_dds

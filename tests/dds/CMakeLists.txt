@@ -6,8 +6,10 @@ add_executable(quell_dds_tests
   dds_support.cpp
   request_test.cpp
   stream_test.cpp
+  strand_pool_test.cpp
   errors_test.cpp)
-target_include_directories(quell_dds_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../integration)
+target_include_directories(quell_dds_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../integration
+  ${PROJECT_SOURCE_DIR}/server/dds/src)
 target_link_libraries(quell_dds_tests PRIVATE quell::dds quell::http_client quell_test_support
   nlohmann_json::nlohmann_json GTest::gmock GTest::gtest_main quell_warnings)
 target_compile_definitions(quell_dds_tests PRIVATE

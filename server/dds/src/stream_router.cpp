@@ -8,10 +8,11 @@ namespace rtps = eprosima::fastrtps::rtps;
 
 StreamRouter::StreamRouter(service::Service& service, ReplyWriter& commands, DdsMetrics& metrics,
                            StreamRouterOptions options)
-    : service_(service), commands_(commands), metrics_(metrics), options_(options) {
-  for (int i = 0; i < std::max(1, options_.threads); ++i) {
-    threads_.push_back(std::make_unique<TaskQueue>());
-  }
+    : service_(service),
+      commands_(commands),
+      metrics_(metrics),
+      options_(options),
+      pool_(options_.threads) {
   sweeper_ = std::thread([this] { sweep(); });
 }
 
@@ -19,7 +20,7 @@ void StreamRouter::stop() {
   stopping_ = true;
   sweep_wake_.notify_all();
   if (sweeper_.joinable()) sweeper_.join();
-  for (auto& thread : threads_) thread->stop();
+  pool_.stop();
 }
 
 std::size_t StreamRouter::open_streams() const {
@@ -31,38 +32,40 @@ void StreamRouter::on_segment(TrajectorySegment segment, const rtps::GUID_t& wri
   const Clock::time_point arrived = Clock::now();
   const std::string id = segment.stream_id();
   std::shared_ptr<StreamSession> session;
-  TaskQueue* thread = nullptr;
+  std::shared_ptr<StrandPool::Strand> strand;
   bool first_reply = false;
   {
     const std::lock_guard lock(mutex_);
     auto found = streams_.find(id);
     if (found == streams_.end()) {
-      thread = threads_[next_thread_++ % threads_.size()].get();
       if (segment.sequence_number() != 0 || streams_.size() >= options_.max_streams) {
         auto shared = std::make_shared<TrajectorySegment>(std::move(segment));
-        thread->post([this, shared, writer, arrived] { refuse(*shared, writer, arrived); });
+        pool_.post(StrandPool::strand(),
+                   [this, shared, writer, arrived] { refuse(*shared, writer, arrived); });
         return;
       }
-      found = streams_
-                  .emplace(id, Stream{std::make_shared<StreamSession>(id), thread, writer,
-                                      Clock::now(), false})
-                  .first;
+      session = std::make_shared<StreamSession>(id);
+      // Between segments the stream solves the windows whose samples have arrived and builds
+      // the next ones, so that a segment's answer waits for no solve (idle threads only).
+      strand = StrandPool::strand([session] { return session->work_ahead(); });
+      found = streams_.emplace(id, Stream{session, strand, writer, Clock::now(), false}).first;
       service::log_line("info", {{"event", "stream_opened"}, {"stream", id}});
     }
     Stream& stream = found->second;
     stream.last_segment = Clock::now();
     session = stream.session;
-    thread = stream.thread;
+    strand = stream.strand;
     first_reply = !stream.replied;
     stream.replied = true;
   }
   auto shared = std::make_shared<TrajectorySegment>(std::move(segment));
-  thread->post([this, session, shared, writer, first_reply, arrived] {
-    process(session, *shared, writer, first_reply, arrived);
+  pool_.post(strand, [this, session, strand, shared, writer, first_reply, arrived] {
+    process(session, strand, *shared, writer, first_reply, arrived);
   });
 }
 
 void StreamRouter::process(const std::shared_ptr<StreamSession>& session,
+                           const std::shared_ptr<StrandPool::Strand>& strand,
                            const TrajectorySegment& segment, const rtps::GUID_t& writer,
                            bool first_reply, Clock::time_point arrived) {
   CommandSegment reply = session->process(segment, service_.plants().resolver());
@@ -70,7 +73,10 @@ void StreamRouter::process(const std::shared_ptr<StreamSession>& session,
   metrics_.count_segment(reply.status(),
                          std::chrono::duration<double>(Clock::now() - arrived).count());
   commands_.publish(reply, writer.guidPrefix, first_reply, "stream", reply.stream_id());
-  if (!session->ended()) return;
+  if (!session->ended()) {
+    pool_.want_idle(strand);
+    return;
+  }
   {
     const std::lock_guard lock(mutex_);
     const auto found = streams_.find(segment.stream_id());
@@ -113,8 +119,8 @@ void StreamRouter::close(const std::string& id, const std::string& why) {
     stream = found->second;
     streams_.erase(found);
   }
-  // On the stream's thread, after the segments already queued for it.
-  stream.thread->post([this, stream, id, why] {
+  // On the stream's strand, after the segments already queued for it.
+  pool_.post(stream.strand, [this, stream, id, why] {
     CommandSegment reply = stream.session->close(why);
     commands_.publish(reply, stream.writer.guidPrefix, false, "stream", id);
     service::log_line("info", {{"event", "stream_closed"}, {"stream", id}, {"reason", why}});

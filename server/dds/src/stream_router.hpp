@@ -1,6 +1,7 @@
-// Streams: routes each trajectory segment to its stream's session on one of a few stream
-// threads (never behind batch jobs), publishes the command segments, and closes streams whose
-// controller left or went silent.
+// Streams: routes each trajectory segment to its stream's session on a few stream threads
+// (never behind batch jobs; a stream's segments in order, on whichever thread is free),
+// publishes the command segments, lets each stream work ahead between its segments, and
+// closes streams whose controller left or went silent.
 #pragma once
 
 #include <atomic>
@@ -19,8 +20,8 @@
 #include "quell.h"
 #include "quell/service/service.hpp"
 #include "reply_writer.hpp"
+#include "strand_pool.hpp"
 #include "stream_session.hpp"
-#include "task_queue.hpp"
 
 namespace quell::dds {
 
@@ -51,13 +52,14 @@ class StreamRouter {
   using Clock = std::chrono::steady_clock;
   struct Stream {
     std::shared_ptr<StreamSession> session;
-    TaskQueue* thread = nullptr;
+    std::shared_ptr<StrandPool::Strand> strand;  ///< runs the session's work, in order
     eprosima::fastrtps::rtps::GUID_t writer;
     Clock::time_point last_segment;
     bool replied = false;  ///< a reply went out: the controller's reader is matched
   };
 
-  void process(const std::shared_ptr<StreamSession>& session, const TrajectorySegment& segment,
+  void process(const std::shared_ptr<StreamSession>& session,
+               const std::shared_ptr<StrandPool::Strand>& strand, const TrajectorySegment& segment,
                const eprosima::fastrtps::rtps::GUID_t& writer, bool first_reply,
                Clock::time_point arrived);
   void refuse(const TrajectorySegment& segment, const eprosima::fastrtps::rtps::GUID_t& writer,
@@ -72,13 +74,12 @@ class StreamRouter {
 
   mutable std::mutex mutex_;
   std::map<std::string, Stream> streams_;
-  std::size_t next_thread_ = 0;
 
   std::atomic<bool> stopping_{false};
   std::mutex sweep_mutex_;
   std::condition_variable sweep_wake_;
   // Threads last: started after, joined before the members they use.
-  std::vector<std::unique_ptr<TaskQueue>> threads_;
+  StrandPool pool_;
   std::thread sweeper_;
 };
 

@@ -197,6 +197,18 @@ CommandSegment StreamSession::process(const TrajectorySegment& segment,
   return reply;
 }
 
+bool StreamSession::work_ahead() {
+  if (ended_) return false;
+  for (std::size_t i = 0; i < axes_.size(); ++i) {
+    const std::size_t a = (next_axis_ + i) % axes_.size();
+    if (axes_[a].work_ahead()) {
+      next_axis_ = (a + 1) % axes_.size();
+      return true;
+    }
+  }
+  return false;
+}
+
 CommandSegment StreamSession::close(const std::string& why) {
   ended_ = true;
   CommandSegment reply;

@@ -21,6 +21,10 @@ class StreamSession {
   /// The answer when the stream is closed from outside ("closed": timeout, controller gone).
   CommandSegment close(const std::string& why);
 
+  /// One step of the work the next segments would do (see StreamingCompensator::work_ahead),
+  /// one axis at a time; false when there is none. Between segments, on the same thread.
+  bool work_ahead();
+
   /// Finished, failed or closed: the session can be dropped.
   bool ended() const { return ended_; }
   bool opened() const { return !axes_.empty(); }
@@ -35,6 +39,7 @@ class StreamSession {
   double sample_time_s_ = 0;
   std::vector<StreamingCompensator> axes_;
   std::uint64_t emitted_ = 0;
+  std::size_t next_axis_ = 0;  ///< work_ahead() takes the axes in turn
   bool ended_ = false;
 };
 

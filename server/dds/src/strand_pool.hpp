@@ -1,0 +1,61 @@
+// A few threads running the tasks of many strands (one per stream): a strand's tasks run in
+// order and one at a time, but on whichever thread is free, so a stream's segment never waits
+// behind another stream's work while a thread is idle. A strand may also have idle work (its
+// stream's work ahead, in small steps) that runs only while no strand has a task waiting.
+// stop() (or the destructor) runs nothing more and joins; posting after stop() is ignored.
+#pragma once
+
+#include <condition_variable>
+#include <deque>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+namespace quell::dds {
+
+class StrandPool {
+ public:
+  class Strand {
+   public:
+    /// One step of idle work; returns whether there is more.
+    explicit Strand(std::function<bool()> idle) : idle_(std::move(idle)) {}
+
+   private:
+    friend class StrandPool;
+    std::function<bool()> idle_;
+    std::deque<std::function<void()>> tasks_;
+    bool running_ = false;      // a thread runs its task or idle step
+    bool ready_ = false;        // in ready_ (has tasks, not running)
+    bool idle_wanted_ = false;  // idle work asked for and not yet done
+    bool idle_queued_ = false;  // in idle_
+  };
+
+  explicit StrandPool(int threads);
+  ~StrandPool() { stop(); }
+  StrandPool(const StrandPool&) = delete;
+  StrandPool& operator=(const StrandPool&) = delete;
+
+  /// A new strand; `idle` (may be empty) is its idle work.
+  static std::shared_ptr<Strand> strand(std::function<bool()> idle = {}) {
+    return std::make_shared<Strand>(std::move(idle));
+  }
+  void post(const std::shared_ptr<Strand>& strand, std::function<void()> task);
+  /// The strand's idle work is to run, step by step, until a step returns false.
+  void want_idle(const std::shared_ptr<Strand>& strand);
+  void stop();
+
+ private:
+  void run();
+  void schedule(const std::shared_ptr<Strand>& strand);  // mutex_ held, strand not running
+
+  std::mutex mutex_;
+  std::condition_variable wake_;
+  std::deque<std::shared_ptr<Strand>> ready_;  // strands with tasks, oldest first
+  std::deque<std::shared_ptr<Strand>> idle_;   // strands wanting idle work, round robin
+  bool stopping_ = false;
+  std::vector<std::thread> threads_;  ///< last: start after the members they use
+};
+
+}  // namespace quell::dds
