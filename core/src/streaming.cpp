@@ -195,7 +195,7 @@ SolverStatus StreamingCompensator::finish(std::vector<double>& command) {
   return s.run(command, received, true);
 }
 
-bool StreamingCompensator::work_ahead() {
+bool StreamingCompensator::work_ahead(bool build) {
   Impl& s = *impl_;
   if (!s.engine || s.failed != SolverStatus::kOptimal) return false;
   bool ran = false;
@@ -206,7 +206,7 @@ bool StreamingCompensator::work_ahead() {
   // The first windows of a stream have layouts no earlier window built; a few ahead suffice
   // to reach the layout that repeats for the rest of the stream.
   constexpr int kWindowsAhead = 4;
-  return ran || s.engine->prebuild(kWindowsAhead);
+  return ran || (build && s.engine->prebuild(kWindowsAhead));
 }
 
 long StreamingCompensator::delay_samples() const {

@@ -37,3 +37,12 @@ if(QUELL_BUILD_TESTS)
   add_test(NAME bench_patent_smoke COMMAND quell_bench_patent --quick --check)
   set_tests_properties(bench_patent_smoke PROPERTIES TIMEOUT 600 LABELS bench)
 endif()
+
+# Core cost of each segment of a DDS-sized stream (issue 5: segment latency p99 <= 2 ms).
+add_executable(quell_bench_stream_segments bench_stream_segments.cpp)
+target_link_libraries(quell_bench_stream_segments PRIVATE quell::core nlohmann_json::nlohmann_json
+                                                          quell_warnings)
+target_include_directories(quell_bench_stream_segments PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+target_compile_definitions(quell_bench_stream_segments PRIVATE
+  QUELL_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data"
+  QUELL_REFERENCE_DIR="${PROJECT_SOURCE_DIR}/tests/reference")

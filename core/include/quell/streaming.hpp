@@ -42,11 +42,12 @@ class StreamingCompensator {
   SolverStatus finish(std::vector<double>& command);
 
   /// Does now, in one small step, work that a later push() or finish() would do: solves a
-  /// window whose samples have all arrived, or builds the matrices of one of the next windows
-  /// that no earlier window built (the first windows of a stream). For the idle time between
-  /// segments: a push then only emits. Returns false when there is nothing left to do. Never
-  /// changes the command; a window that fails is reported by the next push() or finish().
-  bool work_ahead();
+  /// window whose samples have all arrived, or (with `build`) builds the matrices of one of
+  /// the next windows that no earlier window built (the first windows of a stream). For the
+  /// idle time between segments: a push then only emits. Returns false when there is nothing
+  /// left to do. Never changes the command; a window that fails is reported by the next
+  /// push() or finish().
+  bool work_ahead(bool build = true);
 
   long delay_samples() const;
   long received_samples() const;

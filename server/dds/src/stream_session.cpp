@@ -175,6 +175,7 @@ CommandSegment StreamSession::process(const TrajectorySegment& segment,
     return reply;
   }
   ++expected_sequence_;
+  build_ahead_ = segment.sequence_number() > 0;
 
   std::vector<std::vector<double>> commands(axes_.size());
   for (std::size_t a = 0; a < axes_.size(); ++a) {
@@ -199,11 +200,21 @@ CommandSegment StreamSession::process(const TrajectorySegment& segment,
 
 bool StreamSession::work_ahead() {
   if (ended_) return false;
+  // First the windows whose samples have arrived: the next segment needs them.
+  for (StreamingCompensator& axis : axes_) {
+    if (axis.work_ahead(false)) return true;
+  }
+  // Then one window built ahead per gap between segments (the first ones of the stream, ~1 ms
+  // each), none before segment 1, which a controller sends as soon as segment 0 is answered:
+  // so that a segment arriving waits for at most one such build, and streams that open
+  // together spread theirs over their first segments.
+  if (!build_ahead_) return false;
   for (std::size_t i = 0; i < axes_.size(); ++i) {
     const std::size_t a = (next_axis_ + i) % axes_.size();
-    if (axes_[a].work_ahead()) {
+    if (axes_[a].work_ahead(true)) {
       next_axis_ = (a + 1) % axes_.size();
-      return true;
+      build_ahead_ = false;
+      return false;
     }
   }
   return false;

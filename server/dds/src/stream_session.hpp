@@ -39,7 +39,8 @@ class StreamSession {
   double sample_time_s_ = 0;
   std::vector<StreamingCompensator> axes_;
   std::uint64_t emitted_ = 0;
-  std::size_t next_axis_ = 0;  ///< work_ahead() takes the axes in turn
+  std::size_t next_axis_ = 0;  ///< work_ahead() builds for the axes in turn
+  bool build_ahead_ = false;   ///< work_ahead() may still build a window before the next segment
   bool ended_ = false;
 };
 
