@@ -107,5 +107,28 @@ TEST(StrandPool, IdleWorkOfSeveralStrandsTakesTurns) {
   EXPECT_EQ(log, (std::vector<std::string>{"0", "1", "2", "0", "1", "2"}));
 }
 
+TEST(StrandPool, AHeldStrandRunsNothingUntilReleased) {
+  // A stream whose first reply waits on another thread: its next segment waits too, while
+  // other streams' tasks run on the freed threads.
+  StrandPool pool(1);
+  const auto held = StrandPool::strand(), other = StrandPool::strand();
+  std::atomic<bool> later_ran{false};
+  std::promise<void> held_done, other_ran, later_done;
+  pool.post(held, [&] {
+    pool.hold(held);
+    held_done.set_value();
+  });
+  ASSERT_EQ(held_done.get_future().wait_for(5s), std::future_status::ready);
+  pool.post(held, [&] {
+    later_ran = true;
+    later_done.set_value();
+  });
+  pool.post(other, [&] { other_ran.set_value(); });
+  ASSERT_EQ(other_ran.get_future().wait_for(5s), std::future_status::ready);
+  EXPECT_FALSE(later_ran.load());  // the one thread ran `other` first although `held` came first
+  pool.release(held);
+  EXPECT_EQ(later_done.get_future().wait_for(5s), std::future_status::ready);
+}
+
 }  // namespace
 }  // namespace quell::dds

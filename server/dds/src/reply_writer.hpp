@@ -39,6 +39,11 @@ class ReplyWriter {
     }
   }
 
+  /// Whether publish(..., wait = true, ...) to `to` would not wait.
+  bool matched(const eprosima::fastrtps::rtps::GuidPrefix_t& to) {
+    return gave_up_on(to) || matches_.wait_for(to, std::chrono::milliseconds(0));
+  }
+
  private:
   bool gave_up_on(const eprosima::fastrtps::rtps::GuidPrefix_t& to) {
     const std::lock_guard lock(mutex_);

@@ -41,7 +41,23 @@ void StrandPool::want_idle(const std::shared_ptr<Strand>& strand) {
   wake_.notify_one();
 }
 
+void StrandPool::hold(const std::shared_ptr<Strand>& strand) {
+  const std::lock_guard lock(mutex_);
+  strand->held_ = true;
+}
+
+void StrandPool::release(const std::shared_ptr<Strand>& strand) {
+  {
+    const std::lock_guard lock(mutex_);
+    strand->held_ = false;
+    if (stopping_ || strand->running_) return;
+    schedule(strand);
+  }
+  wake_.notify_one();
+}
+
 void StrandPool::schedule(const std::shared_ptr<Strand>& strand) {
+  if (strand->held_) return;  // release() schedules it
   if (!strand->tasks_.empty()) {
     if (!strand->ready_) ready_.push_back(strand), strand->ready_ = true;
   } else if (strand->idle_wanted_ && !strand->idle_queued_) {

@@ -30,6 +30,7 @@ class StrandPool {
     bool ready_ = false;        // in ready_ (has tasks, not running)
     bool idle_wanted_ = false;  // idle work asked for and not yet done
     bool idle_queued_ = false;  // in idle_
+    bool held_ = false;         // hold()
   };
 
   explicit StrandPool(int threads);
@@ -44,6 +45,10 @@ class StrandPool {
   void post(const std::shared_ptr<Strand>& strand, std::function<void()> task);
   /// The strand's idle work is to run, step by step, until a step returns false.
   void want_idle(const std::shared_ptr<Strand>& strand);
+  /// From a task of `strand`: none of its later tasks nor its idle work runs until
+  /// release(strand) (e.g. while that task's reply waits on another thread).
+  void hold(const std::shared_ptr<Strand>& strand);
+  void release(const std::shared_ptr<Strand>& strand);
   void stop();
 
  private:

@@ -21,6 +21,7 @@ void StreamRouter::stop() {
   sweep_wake_.notify_all();
   if (sweeper_.joinable()) sweeper_.join();
   pool_.stop();
+  waiter_.stop();
 }
 
 std::size_t StreamRouter::open_streams() const {
@@ -72,19 +73,38 @@ void StreamRouter::process(const std::shared_ptr<StreamSession>& session,
   // Counted before the reply goes out, so that whoever has the reply sees it counted.
   metrics_.count_segment(reply.status(),
                          std::chrono::duration<double>(Clock::now() - arrived).count());
+  if (first_reply && !commands_.matched(writer.guidPrefix)) {
+    // A new controller whose command reader is not matched yet: its first reply waits on the
+    // waiter thread, not on a stream thread (other streams go on); this stream's later
+    // segments wait for it.
+    pool_.hold(strand);
+    auto shared = std::make_shared<CommandSegment>(std::move(reply));
+    waiter_.post([this, session, strand, shared, writer] {
+      commands_.publish(*shared, writer.guidPrefix, true, "stream", shared->stream_id());
+      replied(session, strand, *shared);
+      pool_.release(strand);
+    });
+    return;
+  }
   commands_.publish(reply, writer.guidPrefix, first_reply, "stream", reply.stream_id());
+  replied(session, strand, reply);
+}
+
+void StreamRouter::replied(const std::shared_ptr<StreamSession>& session,
+                           const std::shared_ptr<StrandPool::Strand>& strand,
+                           const CommandSegment& reply) {
   if (!session->ended()) {
     pool_.want_idle(strand);
     return;
   }
   {
     const std::lock_guard lock(mutex_);
-    const auto found = streams_.find(segment.stream_id());
+    const auto found = streams_.find(reply.stream_id());
     if (found != streams_.end() && found->second.session == session) streams_.erase(found);
   }
   const std::size_t last = reply.commands().empty() ? 0 : reply.commands().front().size();
   service::log_line("info", {{"event", "stream_closed"},
-                             {"stream", segment.stream_id()},
+                             {"stream", reply.stream_id()},
                              {"reason", reply.status()},
                              {"samples", reply.first_sample() + last}});
 }

@@ -22,6 +22,7 @@
 #include "reply_writer.hpp"
 #include "strand_pool.hpp"
 #include "stream_session.hpp"
+#include "task_queue.hpp"
 
 namespace quell::dds {
 
@@ -62,6 +63,9 @@ class StreamRouter {
                const std::shared_ptr<StrandPool::Strand>& strand, const TrajectorySegment& segment,
                const eprosima::fastrtps::rtps::GUID_t& writer, bool first_reply,
                Clock::time_point arrived);
+  /// After a reply went out: the stream works ahead, or it ended and is dropped.
+  void replied(const std::shared_ptr<StreamSession>& session,
+               const std::shared_ptr<StrandPool::Strand>& strand, const CommandSegment& reply);
   void refuse(const TrajectorySegment& segment, const eprosima::fastrtps::rtps::GUID_t& writer,
               Clock::time_point arrived);
   void close(const std::string& id, const std::string& why);
@@ -80,6 +84,7 @@ class StreamRouter {
   std::condition_variable sweep_wake_;
   // Threads last: started after, joined before the members they use.
   StrandPool pool_;
+  TaskQueue waiter_;  ///< first replies that wait for the controller's reader to be matched
   std::thread sweeper_;
 };
 
