@@ -2,7 +2,6 @@
 // fitted model is worth to FBS. The true plants are the seed's Table 1 (tests/test_plants.hpp);
 // every noisy case is seeded and prints its figures (the README quotes them).
 #include <algorithm>
-#include <array>
 #include <cmath>
 #include <iostream>
 #include <numbers>
@@ -10,11 +9,11 @@
 
 #include <gtest/gtest.h>
 
+#include "identify_support.hpp"
 #include "quell/error.hpp"
 #include "quell/filter.hpp"
 #include "quell/identify.hpp"
 #include "quell/job.hpp"
-#include "reference.hpp"
 #include "test_plants.hpp"
 
 namespace quell {
@@ -23,69 +22,11 @@ namespace {
 using std::numbers::pi;
 using Complex = std::complex<double>;
 
-std::vector<double> log_spaced(double lo, double hi, int points) {
-  std::vector<double> f(static_cast<std::size_t>(points));
-  for (int i = 0; i < points; ++i) f[i] = lo * std::pow(hi / lo, i / (points - 1.0));
-  return f;
-}
-
-/// G(j 2 pi f) of `model` at `f`, with complex Gaussian noise of `noise` * |G| RMS (seeded).
-FrfData synthetic_frf(const ModalModel& model, const std::vector<double>& f, double noise,
-                      unsigned seed) {
-  std::mt19937 rng(seed);
-  std::normal_distribution<double> normal(0.0, 1.0);
-  FrfData frf;
-  frf.frequency_hz = f;
-  for (double fk : f) {
-    Complex g = modal_response(model, fk);
-    g += noise * std::abs(g) * Complex(normal(rng), normal(rng)) / std::sqrt(2.0);
-    frf.real.push_back(g.real());
-    frf.imag.push_back(g.imag());
-  }
-  return frf;
-}
-
-FrfData seed_frf(const ModalModel& model, double noise, unsigned seed) {
-  return synthetic_frf(model, log_spaced(1, 200, 400), noise, seed);
-}
-
-/// ||G_fit - G_true|| / ||G_true|| at the frequencies `f` that lie in [lo, hi].
-double relative_rms_vs_truth(const ModalModel& fit, const ModalModel& truth,
-                             const std::vector<double>& f, double lo, double hi) {
-  double error = 0, energy = 0;
-  for (double fk : f) {
-    if (fk < lo || fk > hi) continue;
-    const Complex g = modal_response(truth, fk);
-    error += std::norm(modal_response(fit, fk) - g);
-    energy += std::norm(g);
-  }
-  return std::sqrt(error / energy);
-}
-
-/// The same at `points` log-spaced frequencies in [lo, hi] (between the measured ones too).
-double relative_rms_vs_truth(const ModalModel& fit, const ModalModel& truth, double lo, double hi,
-                             int points) {
-  return relative_rms_vs_truth(fit, truth, log_spaced(lo, hi, points), lo, hi);
-}
-
-/// FBS of the small seed job with `models` as the plants, judged on the true (seed) plants:
-/// the RMS tracking error of each axis when its command drives the true plant.
-std::vector<double> fbs_error_on_true_plants(const std::vector<ModalModel>& models) {
-  CompensationJob job = testing::load_seed_job("seed_butterfly_job_small.json");
-  const std::vector<PlantModel> truth = {job.axes[0].plant, job.axes[1].plant};
-  for (std::size_t a = 0; a < job.axes.size(); ++a) job.axes[a].plant = models[a];
-  const CompensationResult res = compensate(job);
-  EXPECT_TRUE(res.succeeded()) << res.solver.message;
-  std::vector<double> rms;
-  for (std::size_t a = 0; a < job.axes.size(); ++a) {
-    const Eigen::VectorXd& u = res.axes[a].command;
-    const LinearSystem g = discretize_zoh(to_state_space(truth[a]), job.sample_time_s);
-    const Eigen::VectorXd y = simulate(g, u.array() - u(0)).array() + u(0);
-    const Eigen::VectorXd e = res.axes[a].desired - y;
-    rms.push_back(std::sqrt(e.squaredNorm() / static_cast<double>(e.size())));
-  }
-  return rms;
-}
+using testing::fbs_error_on_true_plants;
+using testing::log_spaced;
+using testing::relative_rms_vs_truth;
+using testing::seed_frf;
+using testing::synthetic_frf;
 
 void expect_same_mode(const Mode& got, const Mode& want, double rel, const std::string& what) {
   EXPECT_NEAR(got.frequency_hz, want.frequency_hz, rel * want.frequency_hz) << what;
@@ -151,12 +92,12 @@ TEST(FitModal, ClosePairSeparatedByLessThanTheGridSpacing) {
 
 // Issue 7: 1 % complex noise, 400 log-spaced points over 1..200 Hz, 4 modes: the fitted FRF is
 // within 3 % of the true one over 10..100 Hz, on the grid and between its points. Seeded
-// property test over 10 noise realisations per axis.
+// property test over 20 noise realisations per axis.
 TEST(FitModal, SeedPlantsWithOnePercentNoiseFitWithinThreePercent) {
   for (const auto& [name, truth] :
        {std::pair{"x", testing::seed_x()}, std::pair{"y", testing::seed_y()}}) {
     double worst = 0;
-    for (unsigned seed = 1; seed <= 10; ++seed) {
+    for (unsigned seed = 1; seed <= 20; ++seed) {
       const ModalFit fit = fit_modal_model(seed_frf(truth, 0.01, seed), {.modes = 4});
       ASSERT_EQ(fit.model.modes.size(), 4u);
       EXPECT_NO_THROW(quell::validate(PlantModel{fit.model})) << name << " seed " << seed;
@@ -169,88 +110,10 @@ TEST(FitModal, SeedPlantsWithOnePercentNoiseFitWithinThreePercent) {
       EXPECT_LE(dense, 0.03) << reproduce;
       worst = std::max({worst, grid, dense});
     }
-    std::cout << "seed " << name << ", 1 % noise: worst FRF error vs truth (10-100 Hz) over 10 "
+    std::cout << "seed " << name << ", 1 % noise: worst FRF error vs truth (10-100 Hz) over 20 "
               << "noise seeds " << worst << "\n";
   }
 }
-
-/// FBS ratios (fitted / true model, judged on the true plants) for noise seeds 1..count.
-std::vector<std::array<double, 2>> fbs_ratios(double noise, unsigned count,
-                                              bool unity_dc_gain = false) {
-  const std::vector<double> with_truth =
-      fbs_error_on_true_plants({testing::seed_x(), testing::seed_y()});
-  std::vector<std::array<double, 2>> ratios;
-  for (unsigned seed = 1; seed <= count; ++seed) {
-    const ModalFit x = fit_modal_model(seed_frf(testing::seed_x(), noise, seed),
-                                       {.modes = 4, .unity_dc_gain = unity_dc_gain});
-    const ModalFit y = fit_modal_model(seed_frf(testing::seed_y(), noise, seed + 1000),
-                                       {.modes = 4, .unity_dc_gain = unity_dc_gain});
-    const std::vector<double> with_fit = fbs_error_on_true_plants({x.model, y.model});
-    ratios.push_back({with_fit[0] / with_truth[0], with_fit[1] / with_truth[1]});
-  }
-  return ratios;
-}
-
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v[v.size() / 2];
-}
-
-// Issue 7: FBS with the fitted model, judged on the true plant, within 1.5x of FBS with the
-// true model. FBS on the seed job leaves ~1.2e-4 of the stroke: a 0.05 % low-frequency gain
-// error alone doubles that, so the FRF must pin the gain below 1..10 Hz to a few 0.01 %. With
-// 0.25 % noise it does for every seed tried; the 1 % case is the next test.
-TEST(FitModal, FbsWithTheFittedModelWithinOneAndAHalfOfTheTrueModel) {
-  const auto ratios = fbs_ratios(0.0025, 10);
-  for (std::size_t i = 0; i < ratios.size(); ++i) {
-    std::cout << "0.25 % noise, seed " << i + 1 << ": FBS ratio x " << ratios[i][0] << ", y "
-              << ratios[i][1] << "\n";
-    EXPECT_LE(ratios[i][0], 1.5) << "seed " << i + 1;
-    EXPECT_LE(ratios[i][1], 1.5) << "seed " << i + 1;
-  }
-}
-
-// With 1 % noise on 400 points the static gain is known to ~0.05 % (1 sigma: about 130 points
-// below 7 Hz, each 0.7 % per component, 0.7 / sqrt(130) = 0.06 %; the fit reaches that), which
-// is as large as FBS's own residual on this job: the 1.5x goal then holds for about half the
-// noise draws (measured over 20: x 12, y 8). Guarded here at the measured level, not the goal.
-TEST(FitModal, FbsAtOnePercentNoiseIsLimitedByTheLowFrequencyGain) {
-  const auto ratios = fbs_ratios(0.01, 10);
-  std::vector<double> x, y;
-  for (const auto& r : ratios) {
-    x.push_back(r[0]);
-    y.push_back(r[1]);
-  }
-  std::cout << "1 % noise, 10 seeds: median FBS ratio x " << median(x) << ", y " << median(y)
-            << "; worst x " << *std::max_element(x.begin(), x.end()) << ", y "
-            << *std::max_element(y.begin(), y.end()) << "\n";
-  EXPECT_LE(median(x), 2.0);
-  EXPECT_LE(median(y), 2.5);
-  for (const auto& r : ratios) EXPECT_LE(std::max(r[0], r[1]), 5.0);
-}
-
-// The same at 1 % noise with the unity-DC-gain option (a position loop's static gain is 1;
-// Table 1 rounds to it): the static gain is no longer estimated, and X meets the 1.5x goal for
-// every seed. Y does not yet (measured: median 1.62, worst 2.31 over these 10 seeds): its
-// remaining error is the low-frequency slope, which unity DC gain does not pin. Guarded at
-// the measured level for Y, at the goal for X.
-TEST(FitModal, FbsAtOnePercentNoiseWithUnityDcGain) {
-  const auto ratios = fbs_ratios(0.01, 10, /*unity_dc_gain=*/true);
-  std::vector<double> y;
-  for (std::size_t i = 0; i < ratios.size(); ++i) {
-    std::cout << "1 % noise, unity DC gain, seed " << i + 1 << ": FBS ratio x " << ratios[i][0]
-              << ", y " << ratios[i][1] << "\n";
-    EXPECT_LE(ratios[i][0], 1.5) << "seed " << i + 1;
-    y.push_back(ratios[i][1]);
-  }
-  EXPECT_LE(median(y), 1.7);
-  EXPECT_LE(*std::max_element(y.begin(), y.end()), 2.5);
-}
-
-struct NoisyCase {
-  const char* name;
-  ModalModel truth;
-};
 
 TEST(FitModal, UnityDcGainIsAConstraint) {
   const ModalFit free_fit = fit_modal_model(seed_frf(testing::seed_y(), 0.01, 3), {.modes = 4});
@@ -455,41 +318,92 @@ TEST(EstimateH1, ValidationNamesTheField) {
   EXPECT_EQ(default_segment_length(120000), 16384);
 }
 
+/// A record of white noise through `truth` (exact ZOH, Ts) with sensor noise of `sensor` times
+/// the output's RMS: (input, measured output).
+std::pair<std::vector<double>, std::vector<double>> excitation_record(const ModalModel& truth,
+                                                                      double ts, std::size_t n,
+                                                                      double sensor,
+                                                                      unsigned seed) {
+  std::vector<double> u = white_noise(n, seed);
+  const LinearSystem g = discretize_zoh(to_state_space(truth), ts);
+  const Eigen::VectorXd y = simulate(g, Eigen::Map<const Eigen::VectorXd>(u.data(), n));
+  const double y_rms = std::sqrt(y.squaredNorm() / static_cast<double>(n));
+  const std::vector<double> noise = white_noise(n, seed + 1);
+  std::vector<double> measured(n);
+  for (std::size_t k = 0; k < n; ++k) measured[k] = y(k) + sensor * y_rms * noise[k];
+  return {std::move(u), std::move(measured)};
+}
+
 // Issue 7, io_data: white noise through a Table 1 plant (exact ZOH) for 120 s at 1 kHz, sensor
-// noise of 0.2 % of the output's RMS (54 dB), Welch H1 with 8192-sample segments, fit in z.
+// noise of 0.2 % of the output's RMS (54 dB), the service's defaults (segment length
+// default_segment_length = 16384, i.e. 0.061 Hz bins; 50 % overlap), fit in z over 1..200 Hz.
+// Three records per axis.
 TEST(EstimateH1, NoiseExcitationThroughSeedPlantsRecoversThem) {
   const double ts = 1e-3;
   const std::size_t n = 120'000;  // 120 s of excitation
-  const NoisyCase cases[] = {{"x", testing::seed_x()}, {"y", testing::seed_y()}};
-  std::vector<ModalModel> fitted;
-  unsigned seed = 10;
-  for (const NoisyCase& c : cases) {
-    const std::vector<double> u = white_noise(n, seed++);
-    const LinearSystem g = discretize_zoh(to_state_space(c.truth), ts);
-    const Eigen::VectorXd y = simulate(g, Eigen::Map<const Eigen::VectorXd>(u.data(), n));
-    const double y_rms = std::sqrt(y.squaredNorm() / static_cast<double>(n));
-    const std::vector<double> noise = white_noise(n, seed++);
-    std::vector<double> measured(n);
-    for (std::size_t k = 0; k < n; ++k) measured[k] = y(k) + 0.002 * y_rms * noise[k];
-    FrfData frf = estimate_frf_h1(u, measured, ts, 8192);
-    frf.band_hz = {1.0, 200.0};
-    const ModalFit fit = fit_modal_model(frf, {.modes = 4});
-    const double error = relative_rms_vs_truth(fit.model, c.truth, 10, 100, 2000);
-    double min_coherence = 1;
-    for (double gamma2 : frf.coherence) min_coherence = std::min(min_coherence, gamma2);
-    std::cout << "io_data " << c.name << ": fit vs H1 " << fit.quality.relative_rms_error
-              << ", vs truth (10-100 Hz) " << error << ", points " << fit.quality.points
-              << ", min coherence " << min_coherence << "\n";
-    EXPECT_LE(error, 0.03) << c.name;
-    fitted.push_back(fit.model);
+  const std::vector<ModalModel> truths = {testing::seed_x(), testing::seed_y()};
+  const std::vector<double> with_truth = fbs_error_on_true_plants(truths);
+  for (unsigned record = 0; record < 3; ++record) {
+    std::vector<ModalModel> fitted;
+    for (std::size_t a = 0; a < 2; ++a) {
+      const auto [u, y] = excitation_record(truths[a], ts, n, 0.002, 100 + 10 * record + 2 * a);
+      FrfData frf = estimate_frf_h1(u, y, ts, default_segment_length(n));
+      frf.band_hz = {1.0, 200.0};
+      const ModalFit fit = fit_modal_model(frf, {.modes = 4});
+      const double error = relative_rms_vs_truth(fit.model, truths[a], 10, 100, 2000);
+      double min_coherence = 1;
+      for (double gamma2 : frf.coherence) min_coherence = std::min(min_coherence, gamma2);
+      std::cout << "io_data "
+                << "xy"[a] << " record " << record << ": fit vs H1 "
+                << fit.quality.relative_rms_error << ", vs truth (10-100 Hz) " << error
+                << ", points " << fit.quality.points << ", min coherence " << min_coherence << "\n";
+      EXPECT_LE(error, 0.03) << "xy"[a] << " record " << record;
+      fitted.push_back(fit.model);
+    }
+    const std::vector<double> with_fit = fbs_error_on_true_plants(fitted);
+    for (std::size_t a = 0; a < 2; ++a) {
+      const double ratio = with_fit[a] / with_truth[a];
+      std::cout << "io_data "
+                << "xy"[a] << " record " << record << ": FBS ratio " << ratio << "\n";
+      EXPECT_LE(ratio, 1.5) << "xy"[a] << " record " << record;
+    }
   }
-  const std::vector<double> with_truth =
-      fbs_error_on_true_plants({testing::seed_x(), testing::seed_y()});
-  const std::vector<double> with_fit = fbs_error_on_true_plants(fitted);
-  for (std::size_t a = 0; a < 2; ++a) {
-    const double ratio = with_fit[a] / with_truth[a];
-    std::cout << "io_data " << cases[a].name << ": FBS rms error ratio " << ratio << "\n";
-    EXPECT_LE(ratio, 1.5) << cases[a].name;
+}
+
+// Why a fit can be far from its H1 estimate yet right: with random excitation, a segment's
+// output holds the response to input before it (leakage) and the Hann window smooths the
+// peak; the estimate's error at a resonance is then a bias that falls about in proportion to
+// the bin width over the half-power band (here 2 zeta f = 2.5 Hz; measured: it halves when the
+// segment doubles). Noise-free, 25 Hz, zeta 0.05 (the integration
+// test's plant, whose 8192-sample record gives the fit 5 % from its H1 estimate), 65536
+// samples at 1 kHz so that the averages leave mostly the bias. The coherence drops where the
+// bias is, so the fit's coherence weights discount it: the model stays close to the truth.
+TEST(EstimateH1, WindowBiasAtAResonanceIsTheEstimatesNotTheFits) {
+  const double ts = 1e-3;
+  const ModalModel truth = testing::single_mode(25, 0.05);
+  const LinearSystem zoh = discretize_zoh(to_state_space(truth), ts);
+  const auto [u, y] = excitation_record(truth, ts, 65536, 0.0, 7);
+  double previous_bias = 0;
+  for (const int length : {1024, 2048, 4096}) {
+    const FrfData frf = estimate_frf_h1(u, y, ts, length);
+    // The estimate's error at the bin nearest the resonance.
+    std::size_t peak = 0;
+    for (std::size_t k = 0; k < frf.frequency_hz.size(); ++k) {
+      if (std::abs(frf.frequency_hz[k] - 25) < std::abs(frf.frequency_hz[peak] - 25)) peak = k;
+    }
+    const Complex want = frequency_response(zoh, frf.frequency_hz[peak]);
+    const double bias = std::abs(Complex(frf.real[peak], frf.imag[peak]) - want) / std::abs(want);
+    const ModalFit fit = fit_modal_model(frf, {.modes = 1});
+    const double error = relative_rms_vs_truth(fit.model, truth, 1, 500, 2000);
+    std::cout << "segment " << length << ": H1 error at the peak " << bias << ", fit vs H1 "
+              << fit.quality.relative_rms_error << ", fit vs truth " << error << ", beta "
+              << fit.model.modes[0].beta << "\n";
+    EXPECT_LE(error, 0.01) << length;
+    EXPECT_LT(error, fit.quality.relative_rms_error) << length;
+    if (previous_bias > 0) {
+      EXPECT_LT(bias, 0.6 * previous_bias) << length;
+    }
+    previous_bias = bias;
   }
 }
 
