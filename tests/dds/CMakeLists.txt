@@ -2,22 +2,15 @@
 # the loopback-only profile of proto/quell_qos.xml, each test on its own domain id; the
 # controller side is this test process (quell::dds::Controller) or the quell-controller program.
 add_executable(quell_dds_tests
-  ${CMAKE_CURRENT_SOURCE_DIR}/../integration/server_process.cpp
   dds_support.cpp
   request_test.cpp
   stream_test.cpp
   errors_test.cpp)
-target_include_directories(quell_dds_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../integration)
-target_link_libraries(quell_dds_tests PRIVATE quell::dds quell::http_client quell_test_support
-  nlohmann_json::nlohmann_json GTest::gmock GTest::gtest_main quell_warnings)
+target_link_libraries(quell_dds_tests PRIVATE quell::dds quell_test_server
+  GTest::gmock GTest::gtest_main quell_warnings)
 target_compile_definitions(quell_dds_tests PRIVATE
-  QUELL_CLI_PATH="$<TARGET_FILE:quell>"
   QUELL_CONTROLLER_PATH="$<TARGET_FILE:quell-controller>"
-  QUELL_QOS_FILE="${PROJECT_SOURCE_DIR}/proto/quell_qos.xml"
-  QUELL_SERVER_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../server/data"
-  QUELL_INTEGRATION_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../integration/data"
-  QUELL_TEST_DATA_DIR="${QUELL_TEST_DATA_DIR}"
-  QUELL_SCHEMA_DIR="${PROJECT_SOURCE_DIR}/proto/schemas")
+  QUELL_QOS_FILE="${PROJECT_SOURCE_DIR}/proto/quell_qos.xml")
 add_dependencies(quell_dds_tests quell quell-controller)
 gtest_discover_tests(quell_dds_tests TEST_PREFIX "dds." DISCOVERY_TIMEOUT 30
   PROPERTIES TIMEOUT 120 LABELS dds)

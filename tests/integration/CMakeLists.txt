@@ -1,7 +1,24 @@
 # Integration tests of `quell serve`: the real program on a loopback port with a temp data
 # directory, talked to over real sockets (quell::http_client). Each test starts its own server.
+
+# ServerProcess (a `quell serve` child per test), shared with the DDS tests.
+add_library(quell_test_server STATIC server_process.cpp)
+target_include_directories(quell_test_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(quell_test_server PUBLIC quell::http_client quell_test_support
+  nlohmann_json::nlohmann_json PRIVATE quell_warnings)
+target_compile_definitions(quell_test_server PUBLIC
+  QUELL_CLI_PATH="$<TARGET_FILE:quell>"
+  QUELL_SERVER_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../server/data"
+  QUELL_INTEGRATION_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
+  QUELL_TEST_DATA_DIR="${QUELL_TEST_DATA_DIR}"
+  QUELL_SCHEMA_DIR="${PROJECT_SOURCE_DIR}/proto/schemas")
+add_dependencies(quell_test_server quell)
+
+# A test process that starts a server and then dies of SIGKILL (harness_test.cpp).
+add_executable(quell_crashing_parent crashing_parent.cpp)
+target_link_libraries(quell_crashing_parent PRIVATE quell_test_server quell_warnings)
+
 add_executable(quell_integration_tests
-  server_process.cpp
   json_schema.cpp
   api_test.cpp
   errors_test.cpp
@@ -9,14 +26,11 @@ add_executable(quell_integration_tests
   queue_test.cpp
   security_test.cpp
   schema_test.cpp
-  plants_identify_test.cpp)
-target_link_libraries(quell_integration_tests PRIVATE quell::http_client
-  nlohmann_json::nlohmann_json GTest::gmock GTest::gtest_main quell_warnings)
+  plants_identify_test.cpp
+  harness_test.cpp)
+target_link_libraries(quell_integration_tests PRIVATE quell_test_server GTest::gmock
+  GTest::gtest_main quell_warnings)
 target_compile_definitions(quell_integration_tests PRIVATE
-  QUELL_CLI_PATH="$<TARGET_FILE:quell>"
-  QUELL_SERVER_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../server/data"
-  QUELL_INTEGRATION_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
-  QUELL_TEST_DATA_DIR="${QUELL_TEST_DATA_DIR}"
-  QUELL_SCHEMA_DIR="${PROJECT_SOURCE_DIR}/proto/schemas")
-add_dependencies(quell_integration_tests quell)
+  QUELL_CRASHING_PARENT_PATH="$<TARGET_FILE:quell_crashing_parent>")
+add_dependencies(quell_integration_tests quell_crashing_parent)
 gtest_discover_tests(quell_integration_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120)

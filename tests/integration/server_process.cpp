@@ -3,18 +3,18 @@
 #include <fcntl.h>
 #include <poll.h>
 #include <signal.h>
-#include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <atomic>
 #include <fstream>
+#include <iostream>
 #include <sstream>
 #include <thread>
 
 #include <gtest/gtest.h>
 
-extern char** environ;
+#include "spawn_child.hpp"
 
 namespace quell::testing {
 
@@ -57,22 +57,12 @@ ServerProcess::ServerProcess(const fs::path& data, std::vector<std::string> args
     words.push_back((data.parent_path() / "no-web-root").string());
   }
   words.insert(words.end(), args.begin(), args.end());
-  std::vector<char*> argv;
-  for (std::string& word : words) argv.push_back(word.data());
-  argv.push_back(nullptr);
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_addopen(&actions, 0, "/dev/null", O_RDONLY, 0);
-  posix_spawn_file_actions_adddup2(&actions, out_pipe[1], 1);
-  posix_spawn_file_actions_addopen(&actions, 2, log_path_.c_str(), O_WRONLY | O_CREAT | O_APPEND,
-                                   0644);
-  const int spawned = posix_spawn(&pid_, QUELL_CLI_PATH, &actions, nullptr, argv.data(), environ);
-  posix_spawn_file_actions_destroy(&actions);
+  pid_ = spawn_child(words, {.path = "/dev/null", .flags = O_RDONLY}, {.fd = out_pipe[1]},
+                     {.path = log_path_.string(), .flags = O_WRONLY | O_CREAT | O_APPEND});
   close(out_pipe[1]);
-  if (spawned != 0) {
-    ADD_FAILURE() << "cannot spawn " << QUELL_CLI_PATH;
+  if (pid_ < 0) {
+    ADD_FAILURE() << "cannot start " << QUELL_CLI_PATH;
     close(out_pipe[0]);
-    pid_ = -1;
     return;
   }
   // The first line says where it listens: "quell: listening on http://127.0.0.1:PORT".
@@ -94,6 +84,17 @@ ServerProcess::ServerProcess(const fs::path& data, std::vector<std::string> args
 
 ServerProcess::~ServerProcess() {
   if (pid_ > 0) stop(SIGKILL);
+  // A failed test shows what the server said: a sanitizer report or an error of the server
+  // is otherwise lost with the temp directory.
+  if (::testing::Test::HasFailure()) {
+    const std::string text = log();
+    constexpr std::size_t kTail = 16000;
+    if (!text.empty()) {
+      std::cout << "-- quell serve's standard error" << (text.size() > kTail ? " (its end)" : "")
+                << ":\n"
+                << text.substr(text.size() > kTail ? text.size() - kTail : 0) << "-- end\n";
+    }
+  }
 }
 
 std::optional<int> ServerProcess::stop(int signal, std::chrono::milliseconds timeout) {

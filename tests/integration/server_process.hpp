@@ -43,7 +43,8 @@ class ServerProcess {
   /// Starts `quell serve --listen 127.0.0.1:0 --data <data> --web-root <empty> args...` and
   /// waits for its "listening on" line. `web_root` empty: a directory without a dashboard.
   ServerProcess(const fs::path& data, std::vector<std::string> args = {});
-  /// SIGKILLs the process if it still runs.
+  /// SIGKILLs the process if it still runs; when the test has failed, prints the end of the
+  /// server's standard error.
   ~ServerProcess();
   ServerProcess(const ServerProcess&) = delete;
   ServerProcess& operator=(const ServerProcess&) = delete;

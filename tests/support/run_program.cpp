@@ -2,7 +2,6 @@
 
 #include <fcntl.h>
 #include <signal.h>
-#include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -14,7 +13,7 @@
 
 #include <gtest/gtest.h>
 
-extern char** environ;
+#include "spawn_child.hpp"
 
 namespace quell::testing {
 
@@ -41,24 +40,13 @@ ProgramRun run_program(const std::string& program, const std::vector<std::string
           .string();
   const std::string out_path = stem + ".out";
   const std::string err_path = stem + ".err";
-  std::vector<std::string> words{program};
-  words.insert(words.end(), args.begin(), args.end());
-  std::vector<char*> argv;
-  for (std::string& word : words) argv.push_back(word.data());
-  argv.push_back(nullptr);
-
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_addopen(&actions, 0, stdin_path.c_str(), O_RDONLY, 0);
-  posix_spawn_file_actions_addopen(&actions, 1, out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC,
-                                   0644);
-  posix_spawn_file_actions_addopen(&actions, 2, err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC,
-                                   0644);
-  pid_t pid = -1;
-  const int spawned = posix_spawn(&pid, program.c_str(), &actions, nullptr, argv.data(), environ);
-  posix_spawn_file_actions_destroy(&actions);
+  std::vector<std::string> argv{program};
+  argv.insert(argv.end(), args.begin(), args.end());
+  const pid_t pid = spawn_child(argv, {.path = stdin_path, .flags = O_RDONLY},
+                                {.path = out_path, .flags = O_WRONLY | O_CREAT | O_TRUNC},
+                                {.path = err_path, .flags = O_WRONLY | O_CREAT | O_TRUNC});
   ProgramRun run;
-  if (spawned != 0) {
+  if (pid < 0) {
     run.err = "cannot start " + program;
     return run;
   }
