@@ -4,6 +4,8 @@ project(quell VERSION 0.1.0 DESCRIPTION "Filtered B-spline servo-error compensat
 option(QUELL_BUILD_SERVER "Build the quell program (CLI, codec, later the service)" ON)
 option(QUELL_BUILD_TESTS "Build the GoogleTest suites" ${PROJECT_IS_TOP_LEVEL})
 option(QUELL_BUILD_BENCH "Build the benchmarks in tests/bench" ${PROJECT_IS_TOP_LEVEL})
+option(QUELL_BUILD_EXAMPLES "Build the example DDS controller (server/examples; the DDS tests need it)" ON)
+option(QUELL_BUILD_FUZZERS "Build the libFuzzer targets of tests/fuzz (clang; sanitizer build)" OFF)
 option(QUELL_WARNINGS_AS_ERRORS "Treat compiler warnings as errors" OFF)
 
 set(CMAKE_CXX_STANDARD 20)

@@ -1,19 +1,21 @@
 #!/usr/bin/env bash
 # Installs the Debian packages Quell needs (scripts/packages.txt) and builds it with a preset.
 #
-#   scripts/setup.sh [--preset NAME] [--no-build]
+#   scripts/setup.sh [--preset NAME] [--no-build | --build-only]
 #
 # Idempotent: only missing packages are installed, and apt-get update runs only then. Works as
 # root, or through sudo otherwise. The build goes to build/NAME (default preset: release).
+# --build-only: configure and build, without checking packages or the dashboard's npm packages.
 set -euo pipefail
 
 repo_root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 package_list="$repo_root/scripts/packages.txt"
 preset="release"
 build=1
+install=1
 
 usage() {
-  sed -n '2,8s/^# \{0,1\}//p' "${BASH_SOURCE[0]}"
+  sed -n '2,9s/^# \{0,1\}//p' "${BASH_SOURCE[0]}"
 }
 
 while (($# > 0)); do
@@ -28,6 +30,10 @@ while (($# > 0)); do
       ;;
     --no-build)
       build=0
+      shift
+      ;;
+    --build-only)
+      install=0
       shift
       ;;
     -h | --help)
@@ -113,11 +119,13 @@ install_npm_if_missing() {
   fi
 }
 
-install_missing_packages
-install_npm_if_missing
-# The dashboard's npm packages (uPlot, playwright-core for its browser tests), pinned by
-# web/package-lock.json.
-"$repo_root/scripts/web-setup.sh"
+if ((install == 1)); then
+  install_missing_packages
+  install_npm_if_missing
+  # The dashboard's npm packages (uPlot, playwright-core for its browser tests), pinned by
+  # web/package-lock.json.
+  "$repo_root/scripts/web-setup.sh"
+fi
 
 if ((build == 1)); then
   cd "$repo_root"

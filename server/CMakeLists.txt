@@ -9,7 +9,9 @@ add_subdirectory(http)
 add_subdirectory(client)
 add_subdirectory(dds)
 add_subdirectory(cli)
-add_subdirectory(examples)
+if(QUELL_BUILD_EXAMPLES)
+  add_subdirectory(examples)
+endif()
 
 # The example DDS controller (server/examples) is installed beside quell (docker/compose.yaml runs it).
 if(TARGET quell-controller)

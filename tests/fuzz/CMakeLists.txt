@@ -1,9 +1,9 @@
 # Fuzzing of the JSON job / plant parsers and the FRF CSV reader (server/codec).
-# - quell_fuzz_replay_<name>: the fuzz target built by this (gcc) build with a plain main that
-#   runs it once on the seed corpus and on every kept regression input (also under debug-asan).
-# - fuzz.build + fuzz.<name>: a separate clang build with libFuzzer, ASan and UBSan (build.sh,
-#   into <build>/fuzz), then each target fuzzed for QUELL_FUZZ_SECONDS (run.sh); label
-#   libfuzzer (the debug-asan preset leaves these out: they are sanitized already).
+# - quell_fuzz_replay_<name>: the fuzz target with a plain main that runs it once on the seed
+#   corpus and on every kept regression input (every build, also the sanitizer one).
+# - fuzz_<name> + test fuzz.<name>: with QUELL_BUILD_FUZZERS (the clang sanitizer build, preset
+#   debug-asan), the target linked with libFuzzer and fuzzed for QUELL_FUZZ_SECONDS (run.sh),
+#   label libfuzzer.
 set(QUELL_FUZZ_SECONDS 20 CACHE STRING "Seconds each libFuzzer target runs in ctest")
 set(QUELL_FUZZ_TARGETS job plant frf_csv)
 
@@ -18,18 +18,22 @@ foreach(name ${QUELL_FUZZ_TARGETS})
   set_tests_properties(fuzz.replay.${name} PROPERTIES LABELS codec TIMEOUT 120)
 endforeach()
 
-find_program(QUELL_CLANGXX clang++-14)
-if(NOT QUELL_CLANGXX)
-  message(WARNING "tests/fuzz: clang++-14 not found (scripts/packages.txt lists clang-14); libFuzzer runs skipped")
+if(NOT QUELL_BUILD_FUZZERS)
   return()
 endif()
-set(fuzz_dir ${CMAKE_BINARY_DIR}/fuzz)
-add_test(NAME fuzz.build COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/build.sh ${fuzz_dir}/build)
-set_tests_properties(fuzz.build PROPERTIES FIXTURES_SETUP quell_fuzz LABELS libfuzzer TIMEOUT 1200)
+if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+  message(FATAL_ERROR "QUELL_BUILD_FUZZERS needs clang (libFuzzer): -DCMAKE_CXX_COMPILER=clang++-14")
+endif()
+# Coverage feedback from the codec, the code under test (not from core's numerics, which
+# would only slow down the unit tests of this build).
+target_compile_options(quell_codec PRIVATE -fsanitize=fuzzer-no-link)
 foreach(name ${QUELL_FUZZ_TARGETS})
+  add_executable(fuzz_${name} fuzz_${name}.cpp)
+  target_link_libraries(fuzz_${name} PRIVATE quell::codec quell_warnings)
+  target_compile_options(fuzz_${name} PRIVATE -fsanitize=fuzzer-no-link)
+  target_link_options(fuzz_${name} PRIVATE -fsanitize=fuzzer)
   add_test(NAME fuzz.${name}
-           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run.sh ${fuzz_dir}/build/fuzz_${name} ${name}
-                   ${QUELL_FUZZ_SECONDS} ${fuzz_dir}/work/${name})
-  set_tests_properties(fuzz.${name} PROPERTIES FIXTURES_REQUIRED quell_fuzz LABELS libfuzzer
-                       TIMEOUT 300)
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run.sh $<TARGET_FILE:fuzz_${name}> ${name}
+                   ${QUELL_FUZZ_SECONDS} ${CMAKE_CURRENT_BINARY_DIR}/work/${name})
+  set_tests_properties(fuzz.${name} PROPERTIES LABELS libfuzzer TIMEOUT 300)
 endforeach()
