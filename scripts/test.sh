@@ -44,6 +44,9 @@ for i in "${!presets[@]}"; do
     failed+=("$preset") last_failed=1
   fi
   if [[ -n "$next" ]]; then
+    # The tests are done: the build gets its full share again (only root may lower the nice
+    # value; otherwise it stays niced, which costs nothing on an otherwise idle machine).
+    renice -n 0 -g "$build_pid" >/dev/null 2>&1 || true
     build_ok=1
     wait "$build_pid" || build_ok=0
     build_pid=""
