@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <cstdlib>
 #include <fstream>
 #include <iostream>
 #include <sstream>
@@ -47,8 +48,11 @@ ServerProcess::ServerProcess(const fs::path& data, std::vector<std::string> args
     ADD_FAILURE() << "pipe failed";
     return;
   }
-  std::vector<std::string> words{QUELL_CLI_PATH, "serve",       "--listen",  "127.0.0.1:0",
-                                 "--data",       data.string(), "--workers", "1"};
+  // QUELL_TEST_SERVER runs the tests against another build's quell (e.g. a sanitized one).
+  const char* other = std::getenv("QUELL_TEST_SERVER");
+  const std::string program = other != nullptr && *other != '\0' ? other : QUELL_CLI_PATH;
+  std::vector<std::string> words{program,  "serve",       "--listen",  "127.0.0.1:0",
+                                 "--data", data.string(), "--workers", "1"};
   // An empty web root unless the test gives one: the placeholder page.
   bool has_web_root = false;
   for (const auto& arg : args) has_web_root |= arg == "--web-root";
@@ -61,7 +65,7 @@ ServerProcess::ServerProcess(const fs::path& data, std::vector<std::string> args
                      {.path = log_path_.string(), .flags = O_WRONLY | O_CREAT | O_APPEND});
   close(out_pipe[1]);
   if (pid_ < 0) {
-    ADD_FAILURE() << "cannot start " << QUELL_CLI_PATH;
+    ADD_FAILURE() << "cannot start " << program;
     close(out_pipe[0]);
     return;
   }

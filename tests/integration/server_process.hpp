@@ -42,6 +42,7 @@ class ServerProcess {
  public:
   /// Starts `quell serve --listen 127.0.0.1:0 --data <data> --web-root <empty> args...` and
   /// waits for its "listening on" line. `web_root` empty: a directory without a dashboard.
+  /// The program is this build's quell, or $QUELL_TEST_SERVER when set (e.g. a sanitized one).
   ServerProcess(const fs::path& data, std::vector<std::string> args = {});
   /// SIGKILLs the process if it still runs; when the test has failed, prints the end of the
   /// server's standard error.
