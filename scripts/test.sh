@@ -23,6 +23,13 @@ esac
 
 cd "$repo_root"
 "$repo_root/scripts/setup.sh" --preset "${presets[0]}"
+# Nice value 0 for a process and its descendants (ninja's compilers have process groups of
+# their own).
+renice_tree() {
+  local child
+  for child in $(ps -o pid= --ppid "$1" 2>/dev/null); do renice_tree "$child"; done
+  renice -n 0 -p "$1" >/dev/null 2>&1 || true
+}
 failed=()
 last_failed=0 # whether the output so far ends with a failure
 build_pid=""
@@ -46,7 +53,7 @@ for i in "${!presets[@]}"; do
   if [[ -n "$next" ]]; then
     # The tests are done: the build gets its full share again (only root may lower the nice
     # value; otherwise it stays niced, which costs nothing on an otherwise idle machine).
-    renice -n 0 -g "$build_pid" >/dev/null 2>&1 || true
+    renice_tree "$build_pid"
     build_ok=1
     wait "$build_pid" || build_ok=0
     build_pid=""
