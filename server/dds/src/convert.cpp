@@ -183,7 +183,10 @@ CompensationResult result_from_c3(const json& c3, const std::string& request_id)
     m.uncompensated_max_error(metrics.value("uncompensated_max_error", 0.0));
     m.command_peak(peak_from_json(metrics.value("command_peak", json::object())));
     typed.metrics(m);
-    for (const auto& [name, baseline] : axis.value("baselines", json::object()).items()) {
+    // A named copy: items() of the temporary value() returns would refer to it after it
+    // is destroyed (stack-use-after-scope under ASan).
+    const json baselines = axis.value("baselines", json::object());
+    for (const auto& [name, baseline] : baselines.items()) {
       BaselineMetrics b;
       b.name(name);
       b.rms_error(baseline.value("rms_error", 0.0));
