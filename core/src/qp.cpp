@@ -1,11 +1,13 @@
 // Goldfarb-Idnani dual active-set method. Starts from the unconstrained minimum (or from a
 // guessed active set), adds the most violated constraint at each major step and keeps the
 // multipliers dual feasible, so that the first primal feasible point is optimal. H* and N* of
-// the paper are applied through a Cholesky factor of H and V = H^-1 N for the active set N
-// (small Schur complement S = N^T V refactored per step), which keeps the code short; the
-// active set stays small (tens of rows). All storage lives in QpWorkspace and is reused.
+// the paper are applied through a Cholesky factor of H and V = H^-1 N for the active set N,
+// with the Cholesky factor of the small Schur complement S = N^T V updated as rows are added
+// (one new row) and dropped (a rank-one update), so a step costs O(n q), not a refactoring.
+// All storage lives in QpWorkspace and is reused.
 #include "quell/qp.hpp"
 
+#include <cmath>
 #include <limits>
 
 namespace quell {
@@ -19,40 +21,46 @@ void QpWorkspace::reserve(Eigen::Index n) {
   if (N_.rows() == n) return;
   N_.resize(n, n);
   V_.resize(n, n);
-  S_.resize(n, n);
-  for (Eigen::VectorXd* v : {&c_, &u_, &x_, &x0_, &z_, &r_, &a_, &rhs_, &p_}) v->resize(n);
+  L_.resize(n, n);
+  for (Eigen::VectorXd* v : {&c_, &u_, &x_, &x0_, &z_, &z0_, &r_, &w_, &l_, &a_, &rhs_, &p_})
+    v->resize(n);
   equality_.assign(static_cast<std::size_t>(n), 0);
   id_.assign(static_cast<std::size_t>(n), -1);
   active_ids_.reserve(static_cast<std::size_t>(n));
   active_multipliers_.reserve(static_cast<std::size_t>(n));
 }
 
-/// z = H* a and r = N* a for a new row a (paper, Eq. 4.1): with S = N^T H^-1 N,
-/// r = S^-1 N^T H^-1 a and z = H^-1 a - (H^-1 N) r.
-bool QpWorkspace::directions(const Eigen::LLT<Eigen::MatrixXd>& llt, const Eigen::VectorXd& a) {
-  z_ = a;
-  llt.solveInPlace(z_);
+/// For a new row a: z0 = H^-1 a and w = N^T H^-1 a = V^T a. Both stay valid while rows are
+/// dropped (w loses the dropped entry), so the inner loop computes them once per row.
+void QpWorkspace::prepare(const Eigen::LLT<Eigen::MatrixXd>& llt, const Eigen::VectorXd& a) {
+  z0_ = a;
+  llt.solveInPlace(z0_);
+  w_.head(q_).noalias() = V_.leftCols(q_).transpose() * a;
+}
+
+/// z = H* a and r = N* a for the prepared row (paper, Eq. 4.1): with S = N^T H^-1 N = L L^T,
+/// r = S^-1 w and z = z0 - V r; r_ keeps L^-1 w on the way, the new row of L if a is added.
+bool QpWorkspace::directions() {
+  z_ = z0_;
   if (q_ == 0) return z_.allFinite();
-  for (Eigen::Index i = 0; i < q_; ++i) {
-    rhs_(i) = V_.col(i).dot(a);
-    for (Eigen::Index j = 0; j <= i; ++j) S_(i, j) = N_.col(i).dot(V_.col(j));
-  }
-  Eigen::Ref<Eigen::MatrixXd> s = S_.topLeftCorner(q_, q_);
-  const Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> chol(s);  // in place, no allocation
-  if (chol.info() != Eigen::Success) return false;
   auto r = r_.head(q_);
-  r = rhs_.head(q_);
-  chol.solveInPlace(r);
+  r = w_.head(q_);
+  const auto L = L_.topLeftCorner(q_, q_);
+  L.triangularView<Eigen::Lower>().solveInPlace(r);
+  l_.head(q_) = r;
+  L.transpose().triangularView<Eigen::Upper>().solveInPlace(r);
   z_.noalias() -= V_.leftCols(q_) * r;
   return r.allFinite() && z_.allFinite();
 }
 
-void QpWorkspace::add_row(const Eigen::LLT<Eigen::MatrixXd>& llt, const Eigen::VectorXd& a,
-                          double c, double u, bool equality, long id) {
+/// Appends the prepared row a (after directions(), with a^T z = zn > 0): S gains the row
+/// [w^T, a^T z0], whose Cholesky row is [l^T, sqrt(a^T z0 - l^T l)] = [l^T, sqrt(zn)].
+void QpWorkspace::add_row(const Eigen::VectorXd& a, double zn, double c, double u, bool equality,
+                          long id) {
   N_.col(q_) = a;
-  auto v = V_.col(q_);
-  v = a;
-  llt.solveInPlace(v);
+  V_.col(q_) = z0_;
+  if (q_ > 0) L_.row(q_).head(q_) = l_.head(q_).transpose();
+  L_(q_, q_) = std::sqrt(zn);
   c_(q_) = c;
   u_(q_) = u;
   equality_[q_] = equality;
@@ -60,14 +68,35 @@ void QpWorkspace::add_row(const Eigen::LLT<Eigen::MatrixXd>& llt, const Eigen::V
   ++q_;
 }
 
+/// Removes active row j: its row and column leave S, so L loses row j, and the rows below lose
+/// column j, whose contribution x x^T goes back in by a rank-one update (O(q^2), no refactoring).
 void QpWorkspace::drop_row(Eigen::Index j) {
   for (Eigen::Index k = j; k + 1 < q_; ++k) {
     N_.col(k) = N_.col(k + 1);
     V_.col(k) = V_.col(k + 1);
     c_(k) = c_(k + 1);
     u_(k) = u_(k + 1);
+    w_(k) = w_(k + 1);
     equality_[k] = equality_[k + 1];
     id_[k] = id_[k + 1];
+  }
+  const Eigen::Index m = q_ - 1 - j;  // rows below j
+  auto x = rhs_.head(m);
+  for (Eigen::Index i = 0; i < m; ++i) x(i) = L_(j + 1 + i, j);
+  for (Eigen::Index i = j + 1; i < q_; ++i) {
+    for (Eigen::Index k = 0; k < j; ++k) L_(i - 1, k) = L_(i, k);
+    for (Eigen::Index k = j + 1; k <= i; ++k) L_(i - 1, k - 1) = L_(i, k);
+  }
+  for (Eigen::Index k = 0; k < m; ++k) {  // L~ L~^T + x x^T on the trailing m x m block
+    const Eigen::Index kk = j + k;
+    const double lkk = L_(kk, kk), r = std::hypot(lkk, x(k));
+    const double c = r / lkk, s = x(k) / lkk;
+    L_(kk, kk) = r;
+    for (Eigen::Index i = k + 1; i < m; ++i) {
+      double& lik = L_(j + i, kk);
+      lik = (lik + s * x(i)) / c;
+      x(i) = c * x(i) - s * lik;
+    }
   }
   --q_;
 }
@@ -75,20 +104,15 @@ void QpWorkspace::drop_row(Eigen::Index j) {
 /// The minimizer on the active rows' manifold and its multipliers: S u = c - N^T x0,
 /// x = x0 + V u (stationarity H x - b = N u).
 bool QpWorkspace::recompute_multipliers() {
-  for (Eigen::Index i = 0; i < q_; ++i) {
-    rhs_(i) = c_(i) - N_.col(i).dot(x0_);
-    for (Eigen::Index j = 0; j <= i; ++j) S_(i, j) = N_.col(i).dot(V_.col(j));
-  }
   x_ = x0_;
   if (q_ == 0) return true;
-  Eigen::Ref<Eigen::MatrixXd> s = S_.topLeftCorner(q_, q_);
-  const Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> chol(s);
-  if (chol.info() != Eigen::Success) return false;
   auto u = u_.head(q_);
-  u = rhs_.head(q_);
-  chol.solveInPlace(u);
+  u.noalias() = c_.head(q_) - N_.leftCols(q_).transpose() * x0_;
+  const auto L = L_.topLeftCorner(q_, q_);
+  L.triangularView<Eigen::Lower>().solveInPlace(u);
+  L.transpose().triangularView<Eigen::Upper>().solveInPlace(u);
   x_.noalias() += V_.leftCols(q_) * u;
-  return x_.allFinite();
+  return u.allFinite() && x_.allFinite();
 }
 
 QpStatus QpWorkspace::solve(const ScaledCholesky& factor, const Eigen::VectorXd& b,
@@ -114,22 +138,24 @@ QpStatus QpWorkspace::solve(const ScaledCholesky& factor, const Eigen::VectorXd&
     return QpStatus::kIllConditioned;
   };
   // A full step onto row a^T x = c, keeping the multipliers exact (any sign).
-  const auto full_step = [&](double c, bool equality, long id) {
-    const double t = (c - a_.dot(x_)) / z_.dot(a_);
+  const auto full_step = [&](double zn, double c, bool equality, long id) {
+    const double t = (c - a_.dot(x_)) / zn;
     x_ += t * z_;
     u_.head(q_) -= t * r_.head(q_);
-    add_row(llt, a_, c, t, equality, id);
+    add_row(a_, zn, c, t, equality, id);
   };
 
   // Equalities first; their multipliers are free in sign.
   for (Eigen::Index i = 0; i < eq.Q.rows(); ++i) {
     a_ = d.cwiseProduct(eq.Q.row(i).transpose());
-    if (!directions(llt, a_)) return dependent();
-    if (!(z_.dot(a_) > 1e-14 * a_.squaredNorm())) {  // D H D has a unit diagonal
+    prepare(llt, a_);
+    if (!directions()) return dependent();
+    const double zn = z_.dot(a_);
+    if (!(zn > 1e-14 * a_.squaredNorm())) {  // D H D has a unit diagonal
       message_ = "initial conditions are linearly dependent";
       return QpStatus::kIllConditioned;
     }
-    full_step(eq.z(i), true, -1);
+    full_step(zn, eq.z(i), true, -1);
   }
 
   // Warm start: the guessed rows as if they were equalities, then drop those whose multiplier
@@ -140,11 +166,13 @@ QpStatus QpWorkspace::solve(const ScaledCholesky& factor, const Eigen::VectorXd&
       double c = 0;
       oracle.constraint_into(id, a_, c);
       a_.array() *= d.array();
-      if (!directions(llt, a_)) return dependent();
+      prepare(llt, a_);
+      if (!directions()) return dependent();
       // A guess nearly dependent on the rows already in (e.g. a neighbouring sample's row once
       // the columns that told them apart are committed) would make S ill conditioned: skip it.
-      if (!(z_.dot(a_) > 1e-6 * a_.squaredNorm())) continue;
-      full_step(c, false, id);
+      const double zn = z_.dot(a_);
+      if (!(zn > 1e-6 * a_.squaredNorm())) continue;
+      full_step(zn, c, false, id);
     }
     for (;;) {
       Eigen::Index worst = -1;
@@ -165,6 +193,7 @@ QpStatus QpWorkspace::solve(const ScaledCholesky& factor, const Eigen::VectorXd&
     double cn = 0;
     oracle.constraint_into(next, a_, cn);
     a_.array() *= d.array();
+    prepare(llt, a_);
     double u_new = 0;
     for (;;) {  // step 2 of the paper: move until `next` is satisfied, dropping blocking rows
       if (++iterations_ > settings.max_iterations) {
@@ -172,7 +201,7 @@ QpStatus QpWorkspace::solve(const ScaledCholesky& factor, const Eigen::VectorXd&
                    " iterations while enforcing " + oracle.describe(next);
         return QpStatus::kMaxIterations;
       }
-      if (!directions(llt, a_)) return dependent();
+      if (!directions()) return dependent();
       // Partial step: the largest dual step keeping inequality multipliers >= 0.
       double t1 = kInf;
       Eigen::Index drop = 0;
@@ -193,7 +222,7 @@ QpStatus QpWorkspace::solve(const ScaledCholesky& factor, const Eigen::VectorXd&
       u_new += t;
       if (t2 < kInf) x_ += t * z_;
       if (t == t2) {
-        add_row(llt, a_, cn, u_new, false, next);
+        add_row(a_, zn, cn, u_new, false, next);
         break;
       }
       drop_row(drop);

@@ -86,15 +86,17 @@ class QpWorkspace {
 
  private:
   void reserve(Eigen::Index n);
-  bool directions(const Eigen::LLT<Eigen::MatrixXd>& llt, const Eigen::VectorXd& a);
-  void add_row(const Eigen::LLT<Eigen::MatrixXd>& llt, const Eigen::VectorXd& a, double c, double u,
-               bool equality, long id);
+  void prepare(const Eigen::LLT<Eigen::MatrixXd>& llt, const Eigen::VectorXd& a);
+  bool directions();
+  void add_row(const Eigen::VectorXd& a, double zn, double c, double u, bool equality, long id);
   void drop_row(Eigen::Index j);
   bool recompute_multipliers();
 
-  Eigen::Index q_ = 0;         // active rows (equalities first)
-  Eigen::MatrixXd N_, V_, S_;  // scaled rows a_i, H^-1 a_i, Schur complement N^T H^-1 N
-  Eigen::VectorXd c_, u_, x_, x0_, z_, r_, a_, rhs_, p_, lambda_;
+  Eigen::Index q_ = 0;  // active rows (equalities first)
+  // Scaled rows a_i, H^-1 a_i, and the Cholesky factor L of S = N^T H^-1 N, kept up to date as
+  // rows come and go.
+  Eigen::MatrixXd N_, V_, L_;
+  Eigen::VectorXd c_, u_, x_, x0_, z_, z0_, r_, w_, l_, a_, rhs_, p_, lambda_;
   std::vector<char> equality_;
   std::vector<long> id_;
   std::vector<long> active_ids_;
