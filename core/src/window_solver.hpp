@@ -6,6 +6,7 @@
 // layouts: their filtered basis and normal matrix are computed once and reused.
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cstdio>
 #include <functional>
@@ -69,6 +70,7 @@ struct CachedWindow {
 class WindowLimits : public ConstraintOracle {
  public:
   static constexpr std::size_t kMaxRows = 6;  // command and output, velocity/accel./jerk
+  WindowLimits() { order_.reserve(256); }
   struct Row {
     const char* name = nullptr;  // "limits.command.velocity"
     double limit = 0;
@@ -103,41 +105,60 @@ class WindowLimits : public ConstraintOracle {
     value_.resize(len_);
     for (std::size_t l = 0; l < count_; ++l) {
       const Row& r = rows_[l];
-      if (r.band) {
-        // A group's samples change by at most sum_i bound_i |pf_i - at_i| since its last
-        // evaluation at `at`: skip it while that cannot reach the worst excess found so far.
-        const long w = r.band->values.cols();
-        Screen& screen = screens_[l];
-        for (std::size_t gi = 0; gi < r.band->groups.size(); ++gi) {
-          const BandRows::Group& g = r.band->groups[gi];
-          const Eigen::Index c = static_cast<Eigen::Index>(gi);
-          if (screen.peak(c) >= 0) {
-            double bound = screen.peak(c);
-            for (long i = 0; i < w; ++i)
-              bound += r.band->group_bound(i, c) * std::abs(pf(g.first + i) - screen.at(i, c));
-            if (bound * (1 + 1e-12) <= r.limit * (1 + worst)) continue;
-          }
-          auto v = value_.segment(g.begin, g.count);
-          v = r.offset->segment(g.begin, g.count);
-          for (long i = 0; i < w; ++i)
-            v += r.band->values.col(i).segment(g.begin, g.count) * pf(g.first + i);
-          Eigen::Index k = 0;
-          const double peak = v.cwiseAbs().maxCoeff(&k);
-          screen.peak(c) = peak;
-          screen.at.col(c) = pf.segment(g.first, w);
-          const double excess = (peak - r.limit) / r.limit;
-          if (excess > worst) worst = excess, worst_id = id(l, v(k) > 0, g.begin + k);
-        }
-        continue;
-      } else {
-        value_.noalias() = *r.dense * pf;
-        value_ += *r.offset;
-      }
+      if (r.band) continue;
+      value_.noalias() = *r.dense * pf;
+      value_ += *r.offset;
       // One bound per limit: the most violated sample is the largest |value|.
       Eigen::Index k = 0;
       const double peak = value_.cwiseAbs().maxCoeff(&k);
       const double excess = (peak - r.limit) / r.limit;
       if (excess > worst) worst = excess, worst_id = id(l, value_(k) > 0, k);
+    }
+    // Banded limits, by knot-span group: a group's samples change by at most
+    // sum_i bound_i |pf_i - at_i| since its last evaluation at `at`, which bounds its excess.
+    // Groups are evaluated in decreasing bound until no bound can beat the worst excess found,
+    // so only the few groups that may hold the maximum are evaluated (most of a window's
+    // groups can be violated at once while limits bind over long stretches).
+    order_.clear();
+    for (std::size_t l = 0; l < count_; ++l) {
+      const Row& r = rows_[l];
+      if (!r.band) continue;
+      const long w = r.band->values.cols();
+      const Screen& screen = screens_[l];
+      for (std::size_t gi = 0; gi < r.band->groups.size(); ++gi) {
+        const Eigen::Index c = static_cast<Eigen::Index>(gi);
+        double excess_bound = std::numeric_limits<double>::infinity();  // not evaluated yet
+        if (screen.peak(c) >= 0) {
+          const long first = r.band->groups[gi].first;
+          double bound = screen.peak(c);
+          for (long i = 0; i < w; ++i)
+            bound += r.band->group_bound(i, c) * std::abs(pf(first + i) - screen.at(i, c));
+          excess_bound = (bound * (1 + 1e-12) - r.limit) / r.limit;
+          if (excess_bound <= worst) continue;
+        }
+        order_.push_back({excess_bound, l, gi});
+      }
+    }
+    std::sort(order_.begin(), order_.end(),
+              [](const Pending& a, const Pending& b) { return a.excess_bound > b.excess_bound; });
+    for (const Pending& e : order_) {
+      if (e.excess_bound <= worst) break;
+      const Row& r = rows_[e.limit];
+      const long w = r.band->values.cols();
+      const BandRows::Group& g = r.band->groups[e.group];
+      const Eigen::Index c = static_cast<Eigen::Index>(e.group);
+      Screen& screen = screens_[e.limit];
+      double* v = value_.data() + g.begin;
+      evaluate_group(*r.band, r.offset->data(), pf.data() + g.first, g, v);
+      const double peak = value_.segment(g.begin, g.count).cwiseAbs().maxCoeff();
+      screen.peak(c) = peak;
+      screen.at.col(c) = pf.segment(g.first, w);
+      const double excess = (peak - r.limit) / r.limit;
+      if (excess > worst) {
+        long k = 0;
+        while (std::abs(v[k]) != peak) ++k;
+        worst = excess, worst_id = id(e.limit, v[k] > 0, g.begin + k);
+      }
     }
     return worst_id;
   }
@@ -177,12 +198,53 @@ class WindowLimits : public ConstraintOracle {
   }
 
  private:
+  /// v = offset + values * pf over a group's samples, in one pass that vectorizes (the
+  /// band width is a template constant), summed in column order.
+  template <int W>
+  static void evaluate_group_fixed(const double* values, long stride, const double* offset,
+                                   const double* p, long count, double* v) {
+    for (long k = 0; k < count; ++k) {
+      double s = offset[k];
+      for (int i = 0; i < W; ++i) s += values[i * stride + k] * p[i];
+      v[k] = s;
+    }
+  }
+  static void evaluate_group(const BandRows& band, const double* offset, const double* p,
+                             const BandRows::Group& g, double* v) {
+    const long stride = band.values.rows(), w = band.values.cols();
+    const double* values = band.values.data() + g.begin;
+    offset += g.begin;
+    switch (w) {
+      case 4:
+        return evaluate_group_fixed<4>(values, stride, offset, p, g.count, v);
+      case 5:
+        return evaluate_group_fixed<5>(values, stride, offset, p, g.count, v);
+      case 6:
+        return evaluate_group_fixed<6>(values, stride, offset, p, g.count, v);
+      case 7:
+        return evaluate_group_fixed<7>(values, stride, offset, p, g.count, v);
+      case 8:
+        return evaluate_group_fixed<8>(values, stride, offset, p, g.count, v);
+      default:
+        for (long k = 0; k < g.count; ++k) {
+          double s = offset[k];
+          for (long i = 0; i < w; ++i) s += values[i * stride + k] * p[i];
+          v[k] = s;
+        }
+    }
+  }
+
   struct Screen {
     Eigen::VectorXd peak;  // per group: max |value| at the last evaluation; < 0: none yet
     Eigen::MatrixXd at;    // width x groups: the group's coefficients then
   };
   std::array<Row, kMaxRows> rows_{};
+  struct Pending {  // a group that may hold the most violated row
+    double excess_bound;
+    std::size_t limit, group;
+  };
   std::array<Screen, kMaxRows> screens_;
+  std::vector<Pending> order_;
   std::size_t count_ = 0;
   long k0_ = 0, len_ = 1, free_ = 0;
   double ts_ = 0;
