@@ -10,10 +10,13 @@ add_executable(quell_core_tests
   lookahead_test.cpp
   streaming_test.cpp
   baselines_test.cpp
-  compare_test.cpp)
+  compare_test.cpp
+  window_limits_test.cpp)
 target_link_libraries(quell_core_tests PRIVATE quell::core nlohmann_json::nlohmann_json GTest::gtest_main
                                                quell_warnings)
-target_include_directories(quell_core_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)
+# ../../core/src: white-box tests of internal pieces (window_limits_test.cpp).
+target_include_directories(quell_core_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..
+                                                    ${PROJECT_SOURCE_DIR}/core/src)
 target_compile_definitions(quell_core_tests PRIVATE
   QUELL_TEST_DATA_DIR="${QUELL_TEST_DATA_DIR}"
   QUELL_REFERENCE_DIR="${QUELL_REFERENCE_DIR}"

@@ -1,6 +1,7 @@
 // The limit QP: KKT certificate, agreement with the unconstrained solution when no limit is
 // active, limits held exactly when active, and infeasibility reported by limit and time.
 #include <algorithm>
+#include <random>
 
 #include <gtest/gtest.h>
 
@@ -125,6 +126,64 @@ TEST(Qp, WarmStartReachesTheColdStartOptimum) {
   std::sort(warm_active.begin(), warm_active.end());
   std::sort(cold_active.begin(), cold_active.end());
   EXPECT_EQ(warm_active, cold_active);
+}
+
+/// Dense rows a_i^T p >= c_i, scanned in full.
+class DenseRows : public ConstraintOracle {
+ public:
+  Eigen::MatrixXd A;  // one row per constraint
+  Eigen::VectorXd c;
+  long most_violated(const Eigen::VectorXd& p, double tolerance) override {
+    Eigen::Index worst = 0;
+    const double excess = (c - A * p).maxCoeff(&worst);
+    return excess > tolerance ? static_cast<long>(worst) : -1;
+  }
+  LinearConstraint constraint(long id) override { return {A.row(id).transpose(), c(id)}; }
+  std::string describe(long id) const override { return "row " + std::to_string(id); }
+};
+
+TEST(Qp, RandomProblemsWithManyDropsMeetTheKktConditions) {
+  // The Schur complement's factor is updated as rows come and go (no refactoring): random
+  // strictly convex QPs whose solves drop many rows must still end at a KKT point, which for a
+  // convex QP is the optimum.
+  std::mt19937 rng(3);
+  std::normal_distribution<double> normal;
+  int drops = 0;
+  for (int trial = 0; trial < 30; ++trial) {
+    const int n = 12, m = 200;
+    Eigen::MatrixXd F(n + 5, n);
+    for (int i = 0; i < F.rows(); ++i)
+      for (int j = 0; j < n; ++j) F(i, j) = normal(rng);
+    NormalEquations ne{F.transpose() * F, Eigen::VectorXd(n), 0.0};
+    for (int j = 0; j < n; ++j) ne.b(j) = 10 * normal(rng);
+    EqualityConstraints eq{Eigen::MatrixXd(1, n), Eigen::VectorXd::Constant(1, 0.5)};
+    for (int j = 0; j < n; ++j) eq.Q(0, j) = normal(rng);
+    DenseRows rows;  // |a_i^T p| <= 1 for random a_i: neighbouring rows nearly parallel
+    rows.A.resize(2 * m, n);
+    rows.c = Eigen::VectorXd::Constant(2 * m, -1.0);
+    Eigen::RowVectorXd a(n);
+    for (int j = 0; j < n; ++j) a(j) = normal(rng);
+    for (int i = 0; i < m; ++i) {
+      for (int j = 0; j < n; ++j) a(j) = 0.9 * a(j) + 0.45 * normal(rng);
+      rows.A.row(2 * i) = -a;
+      rows.A.row(2 * i + 1) = a;
+    }
+    const QpResult qp = solve_qp(ne, eq, rows);
+    ASSERT_EQ(qp.status, QpStatus::kOptimal) << qp.message;
+    // adds - drops = active and adds + drops = iterations
+    drops += (qp.iterations - qp.active_constraints) / 2;
+    EXPECT_LE((rows.c - rows.A * qp.p).maxCoeff(), 1e-9);  // feasible
+    Eigen::VectorXd residual = ne.H * qp.p - ne.b - eq.Q.transpose() * qp.equality_multipliers;
+    for (std::size_t i = 0; i < qp.active_ids.size(); ++i) {
+      const long id = qp.active_ids[i];
+      EXPECT_GE(qp.active_multipliers[i], 0.0);
+      EXPECT_NEAR(rows.A.row(id).dot(qp.p), rows.c(id), 1e-9);
+      residual -= qp.active_multipliers[i] * rows.A.row(id).transpose();
+    }
+    EXPECT_LE(residual.cwiseAbs().maxCoeff(), 1e-8 * ne.b.cwiseAbs().maxCoeff()) << trial;
+    EXPECT_NEAR(eq.Q.row(0).dot(qp.p), 0.5, 1e-12);
+  }
+  EXPECT_GT(drops, 30);  // the drop path ran, often
 }
 
 TEST(Qp, InfeasibleStartVelocityNamesTheLimitAndTime) {
