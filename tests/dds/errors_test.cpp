@@ -15,12 +15,14 @@ using namespace std::chrono_literals;
 
 class DdsSegmentErrors : public ::testing::Test {
  protected:
-  static constexpr int kDomain = 50;
+  // Each test its own domain: ctest runs tests in parallel, and two services on one domain
+  // would both answer each controller (replies arrived twice, shifted by one).
+  virtual int domain() const { return 50; }
 
   void SetUp() override {
-    server_ = std::make_unique<ServerProcess>(dir_.path() / "data", dds_serve_args(kDomain));
+    server_ = std::make_unique<ServerProcess>(dir_.path() / "data", dds_serve_args(domain()));
     ASSERT_TRUE(server_->started()) << server_->banner();
-    controller_ = std::make_unique<dds::Controller>(controller_config(kDomain));
+    controller_ = std::make_unique<dds::Controller>(controller_config(domain()));
     ASSERT_TRUE(controller_->wait_for_service(20s));
     const json job = load_job("seed_butterfly_job.json");
     for (const json& axis : job["axes"]) {
@@ -159,7 +161,12 @@ TEST_F(DdsSegmentErrors, EachMalformedClassGetsItsStatusAndTheStreamGoesOn) {
   }
 }
 
-TEST_F(DdsSegmentErrors, InfeasibleLimitsEndTheStreamWithAStatus) {
+class DdsSegmentLimits : public DdsSegmentErrors {
+ protected:
+  int domain() const override { return 53; }
+};
+
+TEST_F(DdsSegmentLimits, InfeasibleLimitsEndTheStreamWithAStatus) {
   // 1 mm in 10 ms needs ~100 mm/s; a 1 mm/s command limit cannot be met.
   dds::TrajectorySegment first = segment("limited", 0, 2000);
   for (auto& axis : first.samples()) {
