@@ -211,3 +211,19 @@ TEST_F(CliTest, SolverFailureExitsOneAndStillWritesTheResult) {
 }
 
 }  // namespace
+
+namespace {
+
+// `quell serve` runs quell-serve from quell's own directory; a quell copied alone (a broken
+// install) says which program it could not run instead of failing silently.
+TEST_F(CliTest, ServeWithoutQuellServeBesideItNamesTheMissingProgram) {
+  const fs::path lone = dir_ / "quell";
+  fs::copy_file(QUELL_CLI_PATH, lone);
+  fs::permissions(lone, fs::perms::owner_all);
+  const ProcessOutput run = quell::testing::run_program(lone.string(), {"serve"});
+  EXPECT_EQ(run.exit_code, 1) << run.err;
+  EXPECT_THAT(run.err, HasSubstr("cannot run " + (dir_ / "quell-serve").string()));
+  EXPECT_THAT(run.err, HasSubstr("No such file or directory"));
+}
+
+}  // namespace
