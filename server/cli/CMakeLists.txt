@@ -4,6 +4,7 @@ add_library(quell_cli_arguments STATIC arguments.cpp)
 target_link_libraries(quell_cli_arguments PRIVATE quell_warnings)
 
 add_executable(quell
+  heap_tuning.cpp
   identify_command.cpp
   main.cpp
   run.cpp
