@@ -49,35 +49,35 @@ class SegmentTree {
     build(0, segments_);
   }
 
-  /// Lowers b (squared distance) and sets nearest to any segment closer than b.
-  void nearest(const double* q, double& b, Eigen::Index& nearest) const {
-    struct Entry {
-      int node;
-      double d2;  // box distance, computed once
-    };
-    Entry stack[64];
+  /// The leaves whose box is nearer than sqrt(b) to the box [lo, hi]: every leaf that holds a
+  /// segment nearer than sqrt(b) to a point in that box.
+  void leaves_near(const double* lo, const double* hi, double b, std::vector<int>& leaves) const {
+    leaves.clear();
+    int stack[64];
     int top = 0;
-    stack[top++] = {0, box_distance2(nodes_[0], q)};
+    stack[top++] = 0;
     while (top > 0) {
-      const Entry e = stack[--top];
-      if (e.d2 >= b) continue;
-      const Node& n = nodes_[e.node];
+      const Node& n = nodes_[stack[--top]];
+      if (box_box_distance2(n, lo, hi) >= b) continue;
       if (n.left < 0) {
-        for (Eigen::Index i = n.first; i < n.last; ++i) {
-          const double d2 = point_segment_distance2<kDims>(q, path_[i], path_[i + 1], dims_);
-          if (d2 < b) b = d2, nearest = i;
-        }
+        leaves.push_back(static_cast<int>(&n - nodes_.data()));
         continue;
       }
-      // Push the farther child first: the nearer is searched first and shrinks b.
-      const Entry l{n.left, box_distance2(nodes_[n.left], q)};
-      const Entry r{n.right, box_distance2(nodes_[n.right], q)};
-      if (l.d2 <= r.d2) {
-        if (r.d2 < b) stack[top++] = r;
-        if (l.d2 < b) stack[top++] = l;
-      } else {
-        if (l.d2 < b) stack[top++] = l;
-        if (r.d2 < b) stack[top++] = r;
+      stack[top++] = n.right;
+      stack[top++] = n.left;
+    }
+  }
+
+  /// Lowers b (squared distance) and sets nearest to any segment of the given leaves closer
+  /// than b.
+  void nearest_in(const std::vector<int>& leaves, const double* q, double& b,
+                  Eigen::Index& nearest) const {
+    for (const int leaf : leaves) {
+      const Node& n = nodes_[leaf];
+      if (box_distance2(n, q) >= b) continue;
+      for (Eigen::Index i = n.first; i < n.last; ++i) {
+        const double d2 = point_segment_distance2<kDims>(q, path_[i], path_[i + 1], dims_);
+        if (d2 < b) b = d2, nearest = i;
       }
     }
   }
@@ -118,6 +118,16 @@ class SegmentTree {
         n.hi[d] = std::max(n.hi[d], path_[v][d]);
       }
     return id;
+  }
+
+  double box_box_distance2(const Node& n, const double* lo, const double* hi) const {
+    double d2 = 0;
+    for (int d = 0; d < dims_; ++d) {
+      const double e =
+          hi[d] < n.lo[d] ? n.lo[d] - hi[d] : (lo[d] > n.hi[d] ? lo[d] - n.hi[d] : 0.0);
+      d2 += e * e;
+    }
+    return d2;
   }
 
   double box_distance2(const Node& n, const double* q) const {
@@ -166,27 +176,45 @@ DerivativePeaks finite_difference_peaks(const Eigen::VectorXd& x, double ts) {
 namespace {
 
 /// Exact nearest distances; kDims > 0 fixes the dimension at compile time (2 and 3 are common).
+/// Points go in groups of consecutive samples, which lie close together: one tree walk per
+/// group finds the leaves any of them can need, instead of one walk from the root per point.
 template <int kDims>
 void contour_errors_impl(const PointSet& path, const SegmentTree<kDims>& tree, Eigen::Index nv,
                          const PointSet& points, Eigen::Index np, Eigen::VectorXd& out) {
+  constexpr Eigen::Index kGroup = 32;
   const int dims = path.dims;
+  double bound[kGroup];
+  Eigen::Index nearest[kGroup];
+  double lo[16], hi[16];
+  std::vector<int> leaves;
   Eigen::Index previous_nearest = 0;
-  for (Eigen::Index k = 0; k < np; ++k) {
-    const double* q = points[k];
-    // A tight first bound: descend along the path from the previous point's nearest segment
-    // to a local minimum (the nearest point moves continuously), so the exact tree search
-    // below prunes almost everything.
-    Eigen::Index nearest = previous_nearest;
-    double b = point_segment_distance2<kDims>(q, path[nearest], path[nearest + 1], dims);
-    for (int step : {1, -1})
-      for (Eigen::Index i = nearest + step; i >= 0 && i + 1 < nv; i += step) {
-        const double d2 = point_segment_distance2<kDims>(q, path[i], path[i + 1], dims);
-        if (d2 >= b) break;
-        b = d2, nearest = i;
-      }
-    tree.nearest(q, b, nearest);
-    out(k) = std::sqrt(b);
-    previous_nearest = nearest;
+  for (Eigen::Index k0 = 0; k0 < np; k0 += kGroup) {
+    const Eigen::Index count = std::min(kGroup, np - k0);
+    double group_bound = 0;
+    for (int d = 0; d < dims; ++d) lo[d] = hi[d] = points[k0][d];
+    for (Eigen::Index j = 0; j < count; ++j) {
+      const double* q = points[k0 + j];
+      // A tight first bound: descend along the path from the previous point's nearest segment
+      // to a local minimum (the nearest point moves continuously), so that the group's walk
+      // and the exact search below prune almost everything.
+      Eigen::Index i_best = previous_nearest;
+      double b = point_segment_distance2<kDims>(q, path[i_best], path[i_best + 1], dims);
+      for (int step : {1, -1})
+        for (Eigen::Index i = i_best + step; i >= 0 && i + 1 < nv; i += step) {
+          const double d2 = point_segment_distance2<kDims>(q, path[i], path[i + 1], dims);
+          if (d2 >= b) break;
+          b = d2, i_best = i;
+        }
+      bound[j] = b, nearest[j] = previous_nearest = i_best;
+      group_bound = std::max(group_bound, b);
+      for (int d = 0; d < dims; ++d) lo[d] = std::min(lo[d], q[d]), hi[d] = std::max(hi[d], q[d]);
+    }
+    tree.leaves_near(lo, hi, group_bound, leaves);
+    for (Eigen::Index j = 0; j < count; ++j) {
+      tree.nearest_in(leaves, points[k0 + j], bound[j], nearest[j]);
+      out(k0 + j) = std::sqrt(bound[j]);
+    }
+    previous_nearest = nearest[count - 1];
   }
 }
 
