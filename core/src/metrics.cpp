@@ -181,7 +181,7 @@ namespace {
 template <int kDims>
 void contour_errors_impl(const PointSet& path, const SegmentTree<kDims>& tree, Eigen::Index nv,
                          const PointSet& points, Eigen::Index np, Eigen::VectorXd& out) {
-  constexpr Eigen::Index kGroup = 32;
+  constexpr Eigen::Index kGroup = 16;
   const int dims = path.dims;
   double bound[kGroup];
   Eigen::Index nearest[kGroup];
