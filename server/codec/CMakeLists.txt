@@ -7,6 +7,7 @@ add_library(quell_codec
   src/job_sections.cpp
   src/job_codec.cpp
   src/result_codec.cpp
+  src/shortest_double.cpp
   src/stream_codec.cpp)
 add_library(quell::codec ALIAS quell_codec)
 target_include_directories(quell_codec

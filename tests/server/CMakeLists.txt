@@ -5,6 +5,7 @@ add_executable(quell_codec_tests
   plant_codec_test.cpp
   job_codec_test.cpp
   result_codec_test.cpp
+  shortest_double_test.cpp
   enums_test.cpp)
 target_link_libraries(quell_codec_tests PRIVATE quell::codec GTest::gmock GTest::gtest_main
                                                 quell_warnings)

@@ -1,11 +1,11 @@
 // quell::CompensationResult -> C3 result JSON.
-#include <charconv>
 #include <cmath>
 #include <string>
 #include <vector>
 
 #include "quell/codec/enums.hpp"
 #include "quell/codec/json_codec.hpp"
+#include "quell/codec/shortest_double.hpp"
 
 namespace quell::codec {
 namespace {
@@ -73,7 +73,7 @@ void append_series(std::string& out, const Series& series) {
   out += ",\"";
   out += series.key;
   out += "\":[";
-  char buf[32];
+  char buf[kShortestDoubleChars];
   const Eigen::VectorXd& v = *series.values;
   for (Eigen::Index k = 0; k < v.size(); ++k) {
     if (k) out += ',';
@@ -81,8 +81,7 @@ void append_series(std::string& out, const Series& series) {
       out += "null";
       continue;
     }
-    const auto [end, ec] = std::to_chars(buf, buf + sizeof buf, v(k));
-    out.append(buf, ec == std::errc() ? end : buf);
+    out.append(buf, write_shortest(buf, v(k)));
   }
   out += ']';
 }
