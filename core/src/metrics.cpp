@@ -47,7 +47,38 @@ class SegmentTree {
       : path_(path), dims_(kDims > 0 ? kDims : path.dims), segments_(vertices - 1) {
     nodes_.reserve(4 * (segments_ / kLeaf + 1));  // leaves hold kLeaf / 2 .. kLeaf segments
     build(0, segments_);
+    // Per segment: start a, direction d = b - a, 1 / |d|^2 (0 for a repeated vertex), so that a
+    // distance needs no division (most of a query's time is these distances).
+    const int stride = 2 * dims_ + 1;
+    segment_data_.resize(static_cast<std::size_t>(segments_ * stride));
+    for (Eigen::Index i = 0; i < segments_; ++i) {
+      double* s = &segment_data_[i * stride];
+      double length2 = 0;
+      for (int d = 0; d < dims_; ++d) {
+        s[d] = path_[i][d];
+        s[dims_ + d] = path_[i + 1][d] - path_[i][d];
+        length2 += s[dims_ + d] * s[dims_ + d];
+      }
+      s[2 * dims_] = length2 > 0 ? 1 / length2 : 0.0;
+    }
   }
+
+  /// Squared distance from q to segment i.
+  double distance2(const double* q, Eigen::Index i) const {
+    const int dims = kDims > 0 ? kDims : dims_;
+    const double* s = &segment_data_[i * (2 * dims + 1)];
+    double along = 0;
+    for (int d = 0; d < dims; ++d) along += (q[d] - s[d]) * s[dims + d];
+    const double t = std::clamp(along * s[2 * dims], 0.0, 1.0);
+    double e2 = 0;
+    for (int d = 0; d < dims; ++d) {
+      const double e = q[d] - s[d] - t * s[dims + d];
+      e2 += e * e;
+    }
+    return e2;
+  }
+
+  Eigen::Index segments() const { return segments_; }
 
   /// The leaves whose box is nearer than sqrt(b) to the box [lo, hi]: every leaf that holds a
   /// segment nearer than sqrt(b) to a point in that box.
@@ -76,7 +107,7 @@ class SegmentTree {
       const Node& n = nodes_[leaf];
       if (box_distance2(n, q) >= b) continue;
       for (Eigen::Index i = n.first; i < n.last; ++i) {
-        const double d2 = point_segment_distance2<kDims>(q, path_[i], path_[i + 1], dims_);
+        const double d2 = distance2(q, i);
         if (d2 < b) b = d2, nearest = i;
       }
     }
@@ -143,6 +174,7 @@ class SegmentTree {
   int dims_;
   Eigen::Index segments_;
   std::vector<Node> nodes_;
+  std::vector<double> segment_data_;
 };
 
 }  // namespace
@@ -179,10 +211,9 @@ namespace {
 /// Points go in groups of consecutive samples, which lie close together: one tree walk per
 /// group finds the leaves any of them can need, instead of one walk from the root per point.
 template <int kDims>
-void contour_errors_impl(const PointSet& path, const SegmentTree<kDims>& tree, Eigen::Index nv,
-                         const PointSet& points, Eigen::Index np, Eigen::VectorXd& out) {
+void contour_errors_impl(const SegmentTree<kDims>& tree, int dims, const PointSet& points,
+                         Eigen::Index np, Eigen::VectorXd& out) {
   constexpr Eigen::Index kGroup = 16;
-  const int dims = path.dims;
   double bound[kGroup];
   Eigen::Index nearest[kGroup];
   double lo[16], hi[16];
@@ -198,10 +229,10 @@ void contour_errors_impl(const PointSet& path, const SegmentTree<kDims>& tree, E
       // to a local minimum (the nearest point moves continuously), so that the group's walk
       // and the exact search below prune almost everything.
       Eigen::Index i_best = previous_nearest;
-      double b = point_segment_distance2<kDims>(q, path[i_best], path[i_best + 1], dims);
+      double b = tree.distance2(q, i_best);
       for (int step : {1, -1})
-        for (Eigen::Index i = i_best + step; i >= 0 && i + 1 < nv; i += step) {
-          const double d2 = point_segment_distance2<kDims>(q, path[i], path[i + 1], dims);
+        for (Eigen::Index i = i_best + step; i >= 0 && i < tree.segments(); i += step) {
+          const double d2 = tree.distance2(q, i);
           if (d2 >= b) break;
           b = d2, i_best = i;
         }
@@ -224,7 +255,7 @@ void contour_errors_all(const PointSet& path, Eigen::Index nv,
                         std::vector<Eigen::VectorXd>& out) {
   const SegmentTree<kDims> tree(path, nv);  // one tree for every point set
   for (std::size_t s = 0; s < point_sets.size(); ++s)
-    contour_errors_impl<kDims>(path, tree, nv, PointSet(*point_sets[s]), point_sets[s]->rows(),
+    contour_errors_impl<kDims>(tree, path.dims, PointSet(*point_sets[s]), point_sets[s]->rows(),
                                out[s]);
 }
 
