@@ -7,6 +7,7 @@ option(QUELL_BUILD_BENCH "Build the benchmarks in tests/bench" ${PROJECT_IS_TOP_
 option(QUELL_BUILD_EXAMPLES "Build the example DDS controller (server/examples; the DDS tests need it)" ON)
 option(QUELL_BUILD_FUZZERS "Build the libFuzzer targets of tests/fuzz (clang; sanitizer build)" OFF)
 option(QUELL_WARNINGS_AS_ERRORS "Treat compiler warnings as errors" OFF)
+option(QUELL_STATIC_CLI "Link the quell program statically (static-pie): a third less start-up work" ON)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)

@@ -13,6 +13,21 @@ add_executable(quell
   serve_launcher.cpp)
 target_compile_definitions(quell PRIVATE QUELL_VERSION="${PROJECT_VERSION}")
 target_link_libraries(quell PRIVATE quell_cli_arguments quell::codec quell_warnings)
+# A `quell compensate` run is ~20 ms, and the dynamic loader's relocations and page faults were
+# ~2-4 ms of it (callgrind: 1.9 M instructions for `quell --version`, 0.16 M static). quell
+# links only core and codec (C++ and glibc), so static-pie costs nothing at run time and keeps
+# ASLR. Not with sanitizers (they need the dynamic runtime).
+if(QUELL_STATIC_CLI AND NOT CMAKE_CXX_FLAGS MATCHES "-fsanitize")
+  include(CheckCXXSourceCompiles)
+  set(CMAKE_REQUIRED_LINK_OPTIONS -static-pie)
+  check_cxx_source_compiles("int main() { return 0; }" QUELL_HAVE_STATIC_PIE)
+  unset(CMAKE_REQUIRED_LINK_OPTIONS)
+  if(QUELL_HAVE_STATIC_PIE)
+    target_link_options(quell PRIVATE -static-pie)
+  else()
+    message(STATUS "quell: the toolchain cannot link static-pie; quell is linked dynamically")
+  endif()
+endif()
 
 add_executable(quell-serve
   serve_main.cpp
