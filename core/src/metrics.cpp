@@ -49,33 +49,28 @@ class SegmentTree {
     build(0, segments_);
     // Per segment: start a, direction d = b - a, 1 / |d|^2 (0 for a repeated vertex), so that a
     // distance needs no division (most of a query's time is these distances).
-    const int stride = 2 * dims_ + 1;
-    segment_data_.resize(static_cast<std::size_t>(segments_ * stride));
-    for (Eigen::Index i = 0; i < segments_; ++i) {
-      double* s = &segment_data_[i * stride];
-      double length2 = 0;
-      for (int d = 0; d < dims_; ++d) {
-        s[d] = path_[i][d];
-        s[dims_ + d] = path_[i + 1][d] - path_[i][d];
-        length2 += s[dims_ + d] * s[dims_ + d];
-      }
-      s[2 * dims_] = length2 > 0 ? 1 / length2 : 0.0;
+    segment_data_.resize(static_cast<std::size_t>(segments_ * stride()));
+    for (Eigen::Index i = 0; i < segments_; ++i)
+      set_segment(&segment_data_[i * stride()], path_[i], path_[i + 1]);
+    // Per leaf: its chord (first to last vertex) and the largest distance of its vertices from
+    // it. The leaf's polyline lies within that width of the chord (distance to a segment is
+    // convex), so the chord distance minus the width bounds every segment's distance: on a
+    // gently curving path that skips most leaves a box cannot, when the error is large.
+    chord_data_.resize(nodes_.size() * stride());
+    chord_width_.assign(nodes_.size(), 0.0);
+    for (std::size_t id = 0; id < nodes_.size(); ++id) {
+      const Node& n = nodes_[id];
+      if (n.left >= 0) continue;
+      double* chord = &chord_data_[id * stride()];
+      set_segment(chord, path_[n.first], path_[n.last]);
+      for (Eigen::Index v = n.first + 1; v < n.last; ++v)
+        chord_width_[id] = std::max(chord_width_[id], std::sqrt(distance2(path_[v], chord)));
     }
   }
 
   /// Squared distance from q to segment i.
   double distance2(const double* q, Eigen::Index i) const {
-    const int dims = kDims > 0 ? kDims : dims_;
-    const double* s = &segment_data_[i * (2 * dims + 1)];
-    double along = 0;
-    for (int d = 0; d < dims; ++d) along += (q[d] - s[d]) * s[dims + d];
-    const double t = std::clamp(along * s[2 * dims], 0.0, 1.0);
-    double e2 = 0;
-    for (int d = 0; d < dims; ++d) {
-      const double e = q[d] - s[d] - t * s[dims + d];
-      e2 += e * e;
-    }
-    return e2;
+    return distance2(q, &segment_data_[i * stride()]);
   }
 
   Eigen::Index segments() const { return segments_; }
@@ -106,6 +101,8 @@ class SegmentTree {
     for (const int leaf : leaves) {
       const Node& n = nodes_[leaf];
       if (box_distance2(n, q) >= b) continue;
+      const double reach = (std::sqrt(b) + chord_width_[leaf]) * (1 + 1e-12);  // rounding
+      if (distance2(q, &chord_data_[leaf * stride()]) >= reach * reach) continue;
       for (Eigen::Index i = n.first; i < n.last; ++i) {
         const double d2 = distance2(q, i);
         if (d2 < b) b = d2, nearest = i;
@@ -151,30 +148,52 @@ class SegmentTree {
     return id;
   }
 
+  // Gaps per axis as max(0, ...) without branches; kDims unrolls the loops for 2 and 3 axes.
   double box_box_distance2(const Node& n, const double* lo, const double* hi) const {
+    const int dims = kDims > 0 ? kDims : dims_;
     double d2 = 0;
-    for (int d = 0; d < dims_; ++d) {
-      const double e =
-          hi[d] < n.lo[d] ? n.lo[d] - hi[d] : (lo[d] > n.hi[d] ? lo[d] - n.hi[d] : 0.0);
+    for (int d = 0; d < dims; ++d) {
+      const double e = std::max(std::max(n.lo[d] - hi[d], lo[d] - n.hi[d]), 0.0);
       d2 += e * e;
     }
     return d2;
   }
 
-  double box_distance2(const Node& n, const double* q) const {
-    double d2 = 0;
-    for (int d = 0; d < dims_; ++d) {
-      const double e = q[d] < n.lo[d] ? n.lo[d] - q[d] : (q[d] > n.hi[d] ? q[d] - n.hi[d] : 0.0);
-      d2 += e * e;
-    }
-    return d2;
-  }
+  double box_distance2(const Node& n, const double* q) const { return box_box_distance2(n, q, q); }
 
   const PointSet& path_;
   int dims_;
   Eigen::Index segments_;
+  std::size_t stride() const { return 2 * dims_ + 1; }
+
+  void set_segment(double* s, const double* a, const double* b) const {
+    double length2 = 0;
+    for (int d = 0; d < dims_; ++d) {
+      s[d] = a[d];
+      s[dims_ + d] = b[d] - a[d];
+      length2 += s[dims_ + d] * s[dims_ + d];
+    }
+    s[2 * dims_] = length2 > 0 ? 1 / length2 : 0.0;
+  }
+
+  /// Squared distance from q to the segment stored at s (a, d, 1 / |d|^2).
+  double distance2(const double* q, const double* s) const {
+    const int dims = kDims > 0 ? kDims : dims_;
+    double along = 0;
+    for (int d = 0; d < dims; ++d) along += (q[d] - s[d]) * s[dims + d];
+    const double t = std::clamp(along * s[2 * dims], 0.0, 1.0);
+    double e2 = 0;
+    for (int d = 0; d < dims; ++d) {
+      const double e = q[d] - s[d] - t * s[dims + d];
+      e2 += e * e;
+    }
+    return e2;
+  }
+
   std::vector<Node> nodes_;
   std::vector<double> segment_data_;
+  std::vector<double> chord_data_;   // per node (leaves only): a, d, 1 / |d|^2
+  std::vector<double> chord_width_;  // per node (leaves only)
 };
 
 }  // namespace
