@@ -111,7 +111,7 @@ class SegmentTree {
   }
 
  private:
-  static constexpr Eigen::Index kLeaf = 8;
+  static constexpr Eigen::Index kLeaf = 16;
   static constexpr int kMaxDims = 16;
   static constexpr int kBoxDims = kDims > 0 ? kDims : kMaxDims;  // small nodes for 2-3 axes
   struct Node {
