@@ -1,5 +1,6 @@
 // quell::CompensationResult -> C3 result JSON.
 #include <cmath>
+#include <cstring>
 #include <string>
 #include <vector>
 
@@ -73,16 +74,22 @@ void append_series(std::string& out, const Series& series) {
   out += ",\"";
   out += series.key;
   out += "\":[";
-  char buf[kShortestDoubleChars];
+  // Written in place (a value is at most 24 characters and its comma; write_shortest wants
+  // kShortestDoubleChars of room), then cut to length: no capacity check per value.
   const Eigen::VectorXd& v = *series.values;
+  const std::size_t start = out.size();
+  out.resize(start + 25 * static_cast<std::size_t>(v.size()) + kShortestDoubleChars);
+  char* p = out.data() + start;
   for (Eigen::Index k = 0; k < v.size(); ++k) {
-    if (k) out += ',';
+    if (k) *p++ = ',';
     if (!std::isfinite(v(k))) {
-      out += "null";
+      std::memcpy(p, "null", 4);
+      p += 4;
       continue;
     }
-    out.append(buf, write_shortest(buf, v(k)));
+    p = write_shortest(p, v(k));
   }
+  out.resize(static_cast<std::size_t>(p - out.data()));
   out += ']';
 }
 
