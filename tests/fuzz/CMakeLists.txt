@@ -1,11 +1,12 @@
-# Fuzzing of the JSON job / plant parsers and the FRF CSV reader (server/codec).
+# Fuzzing of the JSON job / plant parsers, the FRF CSV reader and the double formatter
+# (server/codec).
 # - quell_fuzz_replay_<name>: the fuzz target with a plain main that runs it once on the seed
 #   corpus and on every kept regression input (every build, also the sanitizer one).
 # - fuzz_<name> + test fuzz.<name>: with QUELL_BUILD_FUZZERS (the clang sanitizer build, preset
 #   debug-asan), the target linked with libFuzzer and fuzzed for QUELL_FUZZ_SECONDS (run.sh),
 #   label libfuzzer.
 set(QUELL_FUZZ_SECONDS 20 CACHE STRING "Seconds each libFuzzer target runs in ctest")
-set(QUELL_FUZZ_TARGETS job plant frf_csv)
+set(QUELL_FUZZ_TARGETS job plant frf_csv shortest_double)
 
 foreach(name ${QUELL_FUZZ_TARGETS})
   add_executable(quell_fuzz_replay_${name} fuzz_${name}.cpp replay_main.cpp)
