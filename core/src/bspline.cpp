@@ -233,6 +233,73 @@ BasisPoint evaluate_basis(const Spline& s, double xi, int max_derivative) {
   return out;
 }
 
+std::vector<double> command_derivative_peaks(const Spline& s, const Eigen::VectorXd& p, int samples,
+                                             double sample_time_s, int max_derivative) {
+  const int E = samples - 1, m = s.degree, width = m + 1;
+  const double duration = E * sample_time_s;
+  std::vector<double> peaks(max_derivative, 0.0);
+  if (max_derivative < 1) return peaks;
+  if (!s.weights.empty()) {
+    // A rational spline is no polynomial per span: evaluate the basis at every sample.
+    for (int k = 0; k < samples; ++k) {
+      const BasisPoint bp = evaluate_basis(s, static_cast<double>(k) / E, max_derivative);
+      double scale = 1;
+      for (int r = 1; r <= max_derivative; ++r) {
+        scale /= duration;
+        const double v = bp.ders.row(r).dot(p.segment(bp.first, width)) * scale;
+        peaks[r - 1] = std::max(peaks[r - 1], std::abs(v));
+      }
+    }
+    return peaks;
+  }
+  // Per knot span the command is one polynomial of degree m in h = xi - g_span: its Taylor
+  // coefficients a_q = sum_i N_i^(q)(g_span) / q! p_i once per span, then Horner over chunks of
+  // the span's samples (innermost over samples, so the compiler vectorizes it).
+  const int nd = std::min(max_derivative, m);  // higher derivatives are zero
+  double a[kMaxDegree + 1][kMaxDegree + 1];    // a[r][q]: coefficient of h^(q - r) in derivative r
+  constexpr int kChunk = 64;
+  double h[kChunk], v[kChunk];
+  int filled = 0;
+  const auto flush = [&] {
+    for (int r = 1; r <= nd; ++r) {
+      for (int t = 0; t < filled; ++t) v[t] = a[r][m];
+      for (int q = m - 1; q >= r; --q)
+        for (int t = 0; t < filled; ++t) v[t] = v[t] * h[t] + a[r][q];
+      double peak = peaks[r - 1];
+      for (int t = 0; t < filled; ++t) peak = std::max(peak, std::abs(v[t]));
+      peaks[r - 1] = peak;
+    }
+    filled = 0;
+  };
+  Eigen::MatrixXd ders;
+  int span = -1;
+  double left = 0;
+  for (int k = 0; k < samples; ++k) {
+    const double xi = static_cast<double>(k) / E;
+    const int new_span = span >= 0 && xi < s.knots[span + 1] ? span : find_span(s.knots, m, xi);
+    if (new_span != span || filled == kChunk) flush();
+    if (new_span != span) {
+      span = new_span;
+      left = s.knots[span];
+      ders_basis_funs(s.knots, m, span, left, m, ders);
+      double factorial = 1;
+      for (int q = 0; q <= m; ++q) {
+        if (q > 0) factorial *= q;
+        const double taylor = ders.row(q).dot(p.segment(span - m, width)) / factorial;
+        double falling = 1, scale = 1;  // q! / (q - r)! and 1 / T^r
+        for (int r = 0; r <= std::min(q, nd); ++r) {
+          a[r][q] = taylor * falling * scale;
+          falling *= q - r;
+          scale /= duration;
+        }
+      }
+    }
+    h[filled++] = xi - left;
+  }
+  flush();
+  return peaks;
+}
+
 SampledBasis sample_basis(const Spline& s, int samples, double sample_time_s, int max_derivative) {
   SampledBasis out;
   const int E = samples - 1;
@@ -255,6 +322,7 @@ SampledBasis sample_basis(const Spline& s, int samples, double sample_time_s, in
   Eigen::MatrixXd ders = Eigen::MatrixXd::Zero(max_derivative + 1, width);
   std::vector<double> time_scale(max_derivative + 1, 1.0);  // d/dt = (1/T) d/dxi
   for (int r = 1; r <= max_derivative; ++r) time_scale[r] = time_scale[r - 1] / out.duration_s;
+  const bool rational = !s.weights.empty();
   int span = -1;
   double left = 0;
   for (int k = 0; k < samples; ++k) {
@@ -271,22 +339,37 @@ SampledBasis sample_basis(const Spline& s, int samples, double sample_time_s, in
         for (int r = 0; r <= std::min(q, nd); ++r) {
           double falling = 1;
           for (int t = 0; t < r; ++t) falling *= q - t;
-          for (int i = 0; i < width; ++i) coef[r][q][i] = bp.ders(q, i) / factorial * falling;
+          // Polynomial: the time scale goes into the coefficients and Horner writes the rows.
+          const double scale = falling / factorial * (rational ? 1.0 : time_scale[r]);
+          for (int i = 0; i < width; ++i) coef[r][q][i] = bp.ders(q, i) * scale;
         }
       }
     }
     const double h = xi - left;
+    for (int r = 0; r <= max_derivative; ++r) out.derivatives[r].first_col[k] = span - m;
+    if (!rational) {
+      // Innermost over the row's entries: contiguous, so the compiler vectorizes it.
+      for (int r = 0; r <= max_derivative; ++r) {
+        double* row = out.derivatives[r].values.data() + static_cast<Eigen::Index>(k) * width;
+        if (r > nd) {
+          std::fill(row, row + width, 0.0);
+          continue;
+        }
+        for (int i = 0; i < width; ++i) row[i] = coef[r][m][i];
+        for (int q = m - 1; q >= r; --q)
+          for (int i = 0; i < width; ++i) row[i] = row[i] * h + coef[r][q][i];
+      }
+      continue;
+    }
     for (int r = 0; r <= nd; ++r)
       for (int i = 0; i < width; ++i) {
         double v = 0;
         for (int q = m; q >= r; --q) v = v * h + coef[r][q][i];
         ders(r, i) = v;
       }
-    if (!s.weights.empty()) make_rational(s.weights, span - m, ders);
+    make_rational(s.weights, span - m, ders);
     for (int r = 0; r <= max_derivative; ++r) {
-      BandedMatrix& M = out.derivatives[r];
-      M.first_col[k] = span - m;
-      double* row = M.values.data() + static_cast<Eigen::Index>(k) * width;
+      double* row = out.derivatives[r].values.data() + static_cast<Eigen::Index>(k) * width;
       for (int i = 0; i < width; ++i) row[i] = ders(r, i) * time_scale[r];
     }
   }

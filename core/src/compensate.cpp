@@ -66,6 +66,23 @@ Eigen::VectorXd desired_initial_derivatives(const Eigen::VectorXd& x, double ts,
   return z;
 }
 
+/// Highest derivative order with a tracking weight (0: position only).
+int highest_weighted_order(const CompensationJob& job) {
+  int order = 0;
+  for (int r = 1; r <= kMaxTrackedDerivative; ++r)
+    if (job.tracking_weights[r - 1] > 0) order = r;
+  return order;
+}
+
+/// Basis derivatives the solve reads: the limit and window solvers bound every order, the full
+/// look-ahead least squares only the weighted ones. Each sampled order holds E x (m + 1) values
+/// (4.8 MB at 10^5 samples, first touch is slow), so the others are not sampled.
+int sampled_derivatives(const CompensationJob& job) {
+  if (job.lookahead.mode == LookaheadMode::kLimited || job.limits.any())
+    return kMaxTrackedDerivative;
+  return highest_weighted_order(job);
+}
+
 struct AxisSolve {
   AxisResult result;
   double rcond = 0;
@@ -104,7 +121,7 @@ AxisSolve solve_axis(const CompensationJob& job, const AxisJob& axis, const Spli
   std::vector<TrackingTerm> terms;
   terms.push_back({&basis.N(0), r.desired.array() - u0, 1.0});
   Eigen::VectorXd derivative = r.desired;
-  for (int order = 1; order <= kMaxTrackedDerivative; ++order) {
+  for (int order = 1; order <= highest_weighted_order(job); ++order) {
     derivative = gradient(derivative, ts);
     if (job.tracking_weights[order - 1] > 0)
       terms.push_back({&basis.N(order), derivative, job.tracking_weights[order - 1]});
@@ -115,9 +132,11 @@ AxisSolve solve_axis(const CompensationJob& job, const AxisJob& axis, const Spli
   eq.Q = Eigen::MatrixXd::Zero(c, spline.control_points());
   eq.z = desired_initial_derivatives(r.desired, ts, job.initial_derivatives);
   if (c > 0) eq.z(0) -= u0;
-  for (int order = 0; order < c; ++order) {
-    const BandedMatrix& Nr = basis.N(order);
-    eq.Q.row(order).segment(Nr.first_col[0], Nr.width) = Nr.values.row(0);
+  if (c > 0) {  // rows of N_0 .. N_(c-1) at t = 0, which the basis may not have sampled
+    const BasisPoint start = evaluate_basis(spline, 0.0, c - 1);
+    double time_scale = 1;  // d/dt = (1/T) d/dxi
+    for (int order = 0; order < c; ++order, time_scale /= basis.duration_s)
+      eq.Q.row(order).segment(start.first, spline.degree + 1) = start.ders.row(order) * time_scale;
   }
   Eigen::VectorXd p;  // p' = p - u0 1
   if (job.lookahead.mode == LookaheadMode::kLimited) {
@@ -201,8 +220,17 @@ AxisSolve solve_axis(const CompensationJob& job, const AxisJob& axis, const Spli
   m.max_error = max_abs(r.desired - r.predicted_output);
   m.uncompensated_rms_error = rms(r.desired - r.uncompensated_output);
   m.uncompensated_max_error = max_abs(r.desired - r.uncompensated_output);
-  m.command_peak = {max_abs(basis.N(1) * r.control_points), max_abs(basis.N(2) * r.control_points),
-                    max_abs(basis.N(3) * r.control_points)};
+  // Where limits bound N_r p, report exactly those values; else from the spline directly.
+  const int sampled = static_cast<int>(basis.derivatives.size()) - 1;
+  const std::vector<double> peaks =
+      sampled < kMaxTrackedDerivative
+          ? command_derivative_peaks(spline, r.control_points, static_cast<int>(r.command.size()),
+                                     ts, kMaxTrackedDerivative)
+          : std::vector<double>(kMaxTrackedDerivative, 0.0);
+  const auto peak = [&](int order) {
+    return order <= sampled ? max_abs(basis.N(order) * r.control_points) : peaks[order - 1];
+  };
+  m.command_peak = {peak(1), peak(2), peak(3)};
   m.uncompensated_command_peak = finite_difference_peaks(r.desired, ts);
   // A window recursion on a badly conditioned spline can blow up without any single window
   // looking singular: never report such a command as optimal.
@@ -352,7 +380,7 @@ CompensationResult compensate(const CompensationJob& job, const ProgressCallback
   const int samples = static_cast<int>(job.axes.front().desired.size()) + settle_samples(job);
   // One basis for all axes: they share the spline and the time grid.
   const SampledBasis basis =
-      sample_basis(spline, samples, job.sample_time_s, kMaxTrackedDerivative);
+      sample_basis(spline, samples, job.sample_time_s, sampled_derivatives(job));
   out.solver.condition_estimate = 1.0;
   const double axes = static_cast<double>(job.axes.size());
   for (std::size_t a = 0; a < job.axes.size(); ++a) {

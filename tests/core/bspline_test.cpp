@@ -155,5 +155,31 @@ TEST(SampledBasis, EqualsPointEvaluationForRationalBases) {
   }
 }
 
+TEST(CommandDerivativePeaks, EqualSampledBasisPeaksForEachSplineKind) {
+  // The per-span Taylor form (rational: per-sample evaluation) against max |N_r p| of the
+  // sampled basis; degree 2 checks that derivative 3 (above the degree) is zero.
+  std::vector<SplineSpec> specs = representative_specs();
+  specs.push_back({.degree = 2, .control_points = 30});
+  specs.push_back({.degree = 5, .knot_spacing_samples = 200});
+  for (const SplineSpec& spec : specs) {
+    const int samples = 3001;
+    const double ts = 1e-4;
+    const Spline s = make_spline(spec, samples);
+    const SampledBasis b = sample_basis(s, samples, ts, 3);
+    Eigen::VectorXd p = Eigen::VectorXd::LinSpaced(s.control_points(), -1, 2);
+    for (int i = 0; i < p.size(); ++i) p(i) += std::sin(1.7 * i);
+    const std::vector<double> peaks = command_derivative_peaks(s, p, samples, ts, 3);
+    ASSERT_EQ(peaks.size(), 3u);
+    for (int r = 1; r <= 3; ++r) {
+      const double expected = (b.N(r) * p).cwiseAbs().maxCoeff();
+      EXPECT_NEAR(peaks[r - 1], expected, 1e-10 * (1 + expected))
+          << "degree " << s.degree << " derivative " << r;
+    }
+    if (s.degree == 2) {
+      EXPECT_EQ(peaks[2], 0.0);
+    }
+  }
+}
+
 }  // namespace
 }  // namespace quell

@@ -66,6 +66,12 @@ struct SampledBasis {
 SampledBasis sample_basis(const Spline& spline, int samples, double sample_time_s,
                           int max_derivative);
 
+/// max over the samples of |d^r/dt^r (N p)| for r = 1..max_derivative (element r - 1), without
+/// sampling the basis: the same values as max |N_r p| of `sample_basis` up to rounding, at
+/// O(m) per sample and derivative and no O(E) memory (non-rational splines).
+std::vector<double> command_derivative_peaks(const Spline& spline, const Eigen::VectorXd& p,
+                                             int samples, double sample_time_s, int max_derivative);
+
 /// Basis values and derivatives (w.r.t. xi) of the spline at one parameter value, for the
 /// columns first..first+degree: ders(r, i). Exposed for tests and the streaming solver.
 struct BasisPoint {
