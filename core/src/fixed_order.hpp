@@ -47,8 +47,11 @@ decltype(auto) with_fixed_order(int order, F&& f) {
 
 namespace quell::detail {
 
-/// s -> M s for the per-sample loops. Modal plants have a tridiagonal transition matrix (2x2
-/// blocks on the diagonal), which costs 3 nx multiplications per step instead of nx^2.
+/// s -> M s for the per-sample loops. Modal plants have a transition matrix of 2x2 blocks on
+/// the diagonal (and so have its powers and transpose): 2 nx multiplications per step instead
+/// of nx^2, in a form the compiler vectorizes. Other tridiagonal matrices take 3 nx. The
+/// structure is read from exact zeros, so every form computes the same products as the dense
+/// one, only without the zero terms.
 template <int N>
 class Transition {
  public:
@@ -56,18 +59,33 @@ class Transition {
 
   explicit Transition(const Eigen::MatrixXd& M) : dense_(M) {
     const Eigen::Index n = M.rows();
-    tridiagonal_ = n >= 2;
-    for (Eigen::Index r = 0; r < n && tridiagonal_; ++r)
-      for (Eigen::Index c = 0; c < n; ++c)
-        if ((r - c > 1 || c - r > 1) && M(r, c) != 0.0) tridiagonal_ = false;
+    const auto zero_outside = [&](auto in_band) {
+      for (Eigen::Index r = 0; r < n; ++r)
+        for (Eigen::Index c = 0; c < n; ++c)
+          if (!in_band(r, c) && M(r, c) != 0.0) return false;
+      return true;
+    };
+    block_diagonal_ = n >= 2 && n % 2 == 0 &&
+                      zero_outside([](Eigen::Index r, Eigen::Index c) { return r / 2 == c / 2; });
+    tridiagonal_ = n >= 2 && !block_diagonal_ && zero_outside([](Eigen::Index r, Eigen::Index c) {
+                     return r - c <= 1 && c - r <= 1;
+                   });
     diag_ = M.diagonal();
     upper_ = Vec::Zero(n);
     lower_ = Vec::Zero(n);
+    pair_ = Vec::Zero(n);
     for (Eigen::Index i = 0; i + 1 < n; ++i) {
       upper_(i) = M(i, i + 1);
       lower_(i + 1) = M(i + 1, i);
     }
+    for (Eigen::Index i = 0; i + 1 < n; i += 2) {
+      pair_(i) = M(i, i + 1);
+      pair_(i + 1) = M(i + 1, i);
+    }
   }
+
+  bool block_diagonal() const { return block_diagonal_; }
+  bool tridiagonal() const { return tridiagonal_; }
 
   Vec operator*(const Vec& s) const {
     if constexpr (N == 1) {
@@ -79,6 +97,17 @@ class Transition {
 
  private:
   Vec apply(const Vec& s) const {
+    if constexpr (N == Eigen::Dynamic || N % 2 == 0) {  // odd orders are never block diagonal
+      if (block_diagonal_) {
+        // r(2b) = M(2b, 2b) s(2b) + M(2b, 2b+1) s(2b+1), r(2b+1) likewise: pairs swapped.
+        Vec swapped(s.size());
+        for (Eigen::Index i = 0; i + 1 < s.size(); i += 2) {
+          swapped(i) = s(i + 1);
+          swapped(i + 1) = s(i);
+        }
+        return (diag_.cwiseProduct(s) + pair_.cwiseProduct(swapped)).eval();
+      }
+    }
     if (!tridiagonal_) return dense_.lazyProduct(s).eval();  // eval: no aliasing with s
     const Eigen::Index n = s.size();
     Vec r(n);
@@ -90,8 +119,8 @@ class Transition {
   }
 
   typename Fixed<N>::Mat dense_;
-  Vec diag_, upper_, lower_;
-  bool tridiagonal_ = false;
+  Vec diag_, upper_, lower_, pair_;
+  bool block_diagonal_ = false, tridiagonal_ = false;
 };
 
 }  // namespace quell::detail

@@ -28,6 +28,18 @@ class Propagators {
   const Mat& power(int d) { return get(d).first; }
   const Mat& gramian(int d) { return get(d).second; }
 
+  /// v -> (A^d)^T v; block diagonal for a modal plant. The pair loops ask for the same d over
+  /// and over (the knot spacing): the last one is kept at hand.
+  const detail::Transition<N>& adjoint_power(int d) {
+    if (d == last_d_) return *last_;
+    auto it = adjoint_.find(d);
+    if (it == adjoint_.end())
+      it = adjoint_.emplace(d, detail::Transition<N>(power(d).transpose())).first;
+    last_d_ = d;
+    last_ = &it->second;
+    return *last_;
+  }
+
  private:
   using Pair = std::pair<Mat, Mat>;  // (A^d, Gamma_d)
 
@@ -54,6 +66,9 @@ class Propagators {
 
   Mat A_, CtC_;
   std::map<int, Pair> cache_;
+  std::map<int, detail::Transition<N>> adjoint_;
+  int last_d_ = -1;
+  const detail::Transition<N>* last_ = nullptr;
 };
 
 /// Whether column b of M is column a shifted in time (all interior columns of uniform knots
@@ -64,9 +79,13 @@ bool same_shape(const BandedMatrix& M, const std::vector<int>& start, const std:
                 int a, int b) {
   const int length = end[a] - start[a];
   if (end[b] - start[b] != length) return false;
+  const int w = M.width;
+  const double* values = M.values.data();
+  const int* first = M.first_col.data();
   for (int t = 0; t < length; ++t) {
     const int ka = start[a] + t, kb = start[b] + t;
-    const double va = M.values(ka, a - M.first_col[ka]), vb = M.values(kb, b - M.first_col[kb]);
+    const double va = values[std::ptrdiff_t{ka} * w + a - first[ka]];
+    const double vb = values[std::ptrdiff_t{kb} * w + b - first[kb]];
     if (std::abs(va - vb) > 1e-12) return false;
   }
   return true;
@@ -174,11 +193,10 @@ Eigen::MatrixXd gram(const LinearSystem& g, const BandedMatrix& M) {
     int i = j - 1;
     if (uses[sj] > 1) {
       for (; i >= 0 && end[i] > start[j]; --i) {
-        mu = nu_at(sj, end[i] - start[j]) +
-             prop.power(end[j] - end[i]).transpose().lazyProduct(tail);
+        mu = nu_at(sj, end[i] - start[j]) + prop.adjoint_power(end[j] - end[i]) * tail;
         H(i, j) = H(j, i) = forced(i) + S[shape[i]].dot(mu);
       }
-      gvec = nu_at(sj, 0) + prop.power(end[j] - start[j]).transpose().lazyProduct(tail);
+      gvec = nu_at(sj, 0) + prop.adjoint_power(end[j] - start[j]) * tail;
     } else {
       // Backward over the support: mu_j(k) = C^T y_j(k) + A^T mu_j(k+1), stopping at the ends
       // of the overlapping earlier columns.
@@ -197,7 +215,7 @@ Eigen::MatrixXd gram(const LinearSystem& g, const BandedMatrix& M) {
     int t = start[j];
     for (; i >= 0; --i) {
       if (end[i] != t) {
-        gvec = prop.power(t - end[i]).transpose().lazyProduct(gvec).eval();
+        gvec = prop.adjoint_power(t - end[i]) * gvec;
         t = end[i];
       }
       H(i, j) = H(j, i) = S[shape[i]].dot(gvec);

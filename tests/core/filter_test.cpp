@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include "fixed_order.hpp"
 #include "quell/filter.hpp"
 #include "test_plants.hpp"
 
@@ -86,6 +87,70 @@ TEST(Simulate, AdjointIsTheTransposeOfTheForwardMap) {
   for (auto& v : y) v = nd(rng);
   const double lhs = simulate(g, u).dot(y), rhs = u.dot(simulate_adjoint(g, y));
   EXPECT_NEAR(lhs, rhs, 1e-10 * std::abs(lhs));
+}
+
+// The structured products of detail::Transition (block diagonal, tridiagonal) against the
+// dense matrix-vector product, and which form each plant gets.
+template <int N>
+void expect_transition_matches_dense(const Eigen::MatrixXd& M, bool block, bool tridiagonal) {
+  const detail::Transition<N> t(M);
+  EXPECT_EQ(t.block_diagonal(), block);
+  EXPECT_EQ(t.tridiagonal(), tridiagonal);
+  std::mt19937 rng(3);
+  std::normal_distribution<double> nd;
+  for (int trial = 0; trial < 20; ++trial) {
+    typename detail::Fixed<N>::Vec s(M.rows());
+    for (auto& v : s) v = nd(rng);
+    const typename detail::Fixed<N>::Vec got = t * s;
+    for (Eigen::Index r = 0; r < M.rows(); ++r) {
+      // Only exact zeros are skipped: at most the summation order's rounding differs.
+      const double expected = M.row(r).dot(Eigen::VectorXd(s));
+      EXPECT_NEAR(got(r), expected, 1e-15 * (1 + std::abs(expected))) << "row " << r;
+    }
+  }
+}
+
+TEST(Transition, ModalPlantsAndTheirPowersTakeTheBlockDiagonalForm) {
+  for (const auto& model : {testing::seed_x(), testing::seed_y()}) {
+    const LinearSystem g = discrete(model, 1e-4);
+    Eigen::MatrixXd power = g.A;
+    for (int d = 1; d < 200; ++d) power = power * g.A;  // A^200 stays block diagonal
+    expect_transition_matches_dense<8>(g.A, true, false);
+    expect_transition_matches_dense<8>(g.A.transpose(), true, false);
+    expect_transition_matches_dense<8>(power.transpose(), true, false);
+    expect_transition_matches_dense<Eigen::Dynamic>(g.A, true, false);
+  }
+}
+
+TEST(Transition, OtherStructuresKeepTheirForm) {
+  // Companion form of a transfer function: dense. A chain coupling the modes: tridiagonal but
+  // not block diagonal. Odd order: never block diagonal.
+  const LinearSystem tf = discrete(TransferFunctionModel{{900}, {1, 2, 30, 900}}, 1e-3);
+  expect_transition_matches_dense<3>(tf.A, false, false);
+  Eigen::MatrixXd chain = Eigen::MatrixXd::Zero(4, 4);
+  for (int i = 0; i < 4; ++i) chain(i, i) = 0.9 - 0.1 * i;
+  for (int i = 0; i + 1 < 4; ++i) chain(i, i + 1) = chain(i + 1, i) = 0.05 * (i + 1);
+  expect_transition_matches_dense<4>(chain, false, true);
+  Eigen::MatrixXd odd = Eigen::MatrixXd::Zero(3, 3);
+  odd << 0.9, 0.1, 0, -0.1, 0.9, 0, 0, 0, 0.5;
+  expect_transition_matches_dense<3>(odd, false, true);
+}
+
+TEST(Simulate, ModalPlantMatchesDenseRecursion) {
+  // simulate() takes the block-diagonal form for the seed plant; the plain dense recursion
+  // y(k) = C s + D u, s <- A s + B u is the independent reference.
+  const LinearSystem g = discrete(testing::seed_x(), 1e-4);
+  std::mt19937 rng(5);
+  std::normal_distribution<double> nd;
+  Eigen::VectorXd u(5000);
+  for (auto& v : u) v = nd(rng);
+  Eigen::VectorXd expected(u.size()), s = Eigen::VectorXd::Zero(g.order());
+  for (Eigen::Index k = 0; k < u.size(); ++k) {
+    expected(k) = g.C.dot(s) + g.D * u(k);
+    s = (g.A * s + g.B * u(k)).eval();
+  }
+  const Eigen::VectorXd got = simulate(g, u);
+  EXPECT_LE((got - expected).cwiseAbs().maxCoeff(), 1e-12 * expected.cwiseAbs().maxCoeff());
 }
 
 }  // namespace
