@@ -8,6 +8,7 @@ add_library(quell_core
   src/least_squares.cpp
   src/qp.cpp
   src/limits.cpp
+  src/band_search.cpp
   src/windowed.cpp
   src/streaming.cpp
   src/metrics.cpp

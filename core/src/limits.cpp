@@ -3,9 +3,17 @@
 
 #include <cstdio>
 
+#include "band_search.hpp"
 #include "quell/filter.hpp"
 
 namespace quell {
+
+struct KinematicLimitConstraints::CommandBands {
+  std::vector<std::vector<detail::BandGroup>> groups;  // per command limit
+  std::vector<Eigen::MatrixXd> bounds;
+  std::vector<std::size_t> limit;  // index into limits_ per band
+  detail::BandedLimitSearch search;
+};
 
 KinematicLimitConstraints::KinematicLimitConstraints(const SampledBasis& basis,
                                                      const LinearSystem& plant,
@@ -17,6 +25,28 @@ KinematicLimitConstraints::KinematicLimitConstraints(const SampledBasis& basis,
       limits_.push_back({false, r, *limits.command.by_order[r - 1]});
     if (limits.output.by_order[r - 1]) limits_.push_back({true, r, *limits.output.by_order[r - 1]});
   }
+  // Command rows are N_r's banded rows: grouped by knot span once, searched by drift bound.
+  bands_ = std::make_unique<CommandBands>();
+  bands_->groups.reserve(limits_.size());  // the search keeps pointers into these
+  bands_->bounds.reserve(limits_.size());
+  for (std::size_t l = 0; l < limits_.size(); ++l) {
+    if (limits_[l].output) continue;
+    const BandedMatrix& Nr = basis_.N(limits_[l].order);
+    auto& groups = bands_->groups.emplace_back();
+    auto& bound = bands_->bounds.emplace_back();
+    detail::group_band_rows(
+        Nr.rows(), Nr.width, [&](long k) { return Nr.first_col[k]; },
+        [&](long k, long i) { return Nr.values(k, i); }, groups, bound);
+    bands_->search.add(
+        {Nr.values.data(), Nr.width, true, Nr.width, &groups, &bound, nullptr, limits_[l].value});
+    bands_->limit.push_back(l);
+  }
+}
+
+KinematicLimitConstraints::~KinematicLimitConstraints() = default;
+
+long KinematicLimitConstraints::id(std::size_t limit, bool upper, long sample) const {
+  return (static_cast<long>(limit) * 2 + (upper ? 0 : 1)) * basis_.N(0).rows() + sample;
 }
 
 Eigen::VectorXd KinematicLimitConstraints::signal(const Limit& limit,
@@ -26,19 +56,19 @@ Eigen::VectorXd KinematicLimitConstraints::signal(const Limit& limit,
 }
 
 long KinematicLimitConstraints::most_violated(const Eigen::VectorXd& p, double tolerance) {
-  const long rows = basis_.N(0).rows();
   long worst_id = -1;
   double worst = tolerance;
   for (std::size_t l = 0; l < limits_.size(); ++l) {
+    if (!limits_[l].output) continue;
+    // Output rows are dense (G N_r p): one simulation per limit gives them all.
     const Eigen::VectorXd s = signal(limits_[l], p);
-    for (long k = 0; k < rows; ++k) {
-      const double excess = (std::abs(s(k)) - limits_[l].value) / limits_[l].value;
-      if (excess > worst) {
-        worst = excess;
-        worst_id = (static_cast<long>(l) * 2 + (s(k) > 0 ? 0 : 1)) * rows + k;
-      }
-    }
+    Eigen::Index k = 0;
+    const double excess = (s.cwiseAbs().maxCoeff(&k) - limits_[l].value) / limits_[l].value;
+    if (excess > worst) worst = excess, worst_id = id(l, s(k) > 0, k);
   }
+  detail::BandedLimitSearch::Hit hit;
+  if (bands_->search.search(p.data(), worst, hit))
+    worst_id = id(bands_->limit[hit.band], hit.upper, hit.row);
   return worst_id;
 }
 

@@ -17,6 +17,7 @@
 #include <tuple>
 #include <vector>
 
+#include "band_search.hpp"
 #include "fixed_order.hpp"
 #include "quell/least_squares.hpp"
 #include "quell/lookahead.hpp"
@@ -40,14 +41,11 @@ struct Layout {
 
 /// Command-limit rows of one window: sample k's row has at most degree + 1 non-zeros, at
 /// free columns first[k] .. first[k] + width - 1 (entries of columns that are not free are 0).
-/// Consecutive samples of one knot span share `first`: a group, evaluated as `width` axpys.
+/// Consecutive samples of one knot span share `first`: a group (band_search.hpp).
 struct BandRows {
   Eigen::MatrixXd values;  // len x width
   std::vector<long> first;
-  struct Group {
-    long begin, count, first;
-  };
-  std::vector<Group> groups;
+  std::vector<BandGroup> groups;
   Eigen::MatrixXd group_bound;  // width x groups: max |values(k, i)| over the group's samples
 };
 
@@ -71,7 +69,7 @@ struct CachedWindow {
 class WindowLimits : public ConstraintOracle {
  public:
   static constexpr std::size_t kMaxRows = 6;  // command and output, velocity/accel./jerk
-  WindowLimits() { order_.reserve(256); }
+  WindowLimits() = default;
   struct Row {
     const char* name = nullptr;  // "limits.command.velocity"
     double limit = 0;
@@ -80,14 +78,15 @@ class WindowLimits : public ConstraintOracle {
     const Eigen::VectorXd* offset = nullptr;  // len
   };
 
-  void reset(long k0, long len, double ts) { k0_ = k0, len_ = len, ts_ = ts, count_ = 0; }
+  void reset(long k0, long len, double ts) {
+    k0_ = k0, len_ = len, ts_ = ts, count_ = 0;
+    bands_.clear();
+  }
   void add(const Row& row) {
     if (row.band) {  // no group evaluated yet in this window
-      Screen& screen = screens_[count_];
-      const Eigen::Index groups = static_cast<Eigen::Index>(row.band->groups.size());
-      screen.peak.resize(groups);
-      screen.peak.setConstant(-1.0);
-      screen.at.resize(row.band->values.cols(), groups);
+      const BandRows& b = *row.band;
+      band_row_[bands_.add({b.values.data(), b.values.rows(), false, b.values.cols(), &b.groups,
+                            &b.group_bound, row.offset->data(), row.limit})] = count_;
     }
     rows_[count_++] = row;
   }
@@ -115,52 +114,10 @@ class WindowLimits : public ConstraintOracle {
       const double excess = (peak - r.limit) / r.limit;
       if (excess > worst) worst = excess, worst_id = id(l, value_(k) > 0, k);
     }
-    // Banded limits, by knot-span group: a group's samples change by at most
-    // sum_i bound_i |pf_i - at_i| since its last evaluation at `at`, which bounds its excess.
-    // Groups are evaluated in decreasing bound until no bound can beat the worst excess found,
-    // so only the few groups that may hold the maximum are evaluated (most of a window's
-    // groups can be violated at once while limits bind over long stretches).
-    order_.clear();
-    for (std::size_t l = 0; l < count_; ++l) {
-      const Row& r = rows_[l];
-      if (!r.band) continue;
-      const long w = r.band->values.cols();
-      const Screen& screen = screens_[l];
-      for (std::size_t gi = 0; gi < r.band->groups.size(); ++gi) {
-        const Eigen::Index c = static_cast<Eigen::Index>(gi);
-        double excess_bound = std::numeric_limits<double>::infinity();  // not evaluated yet
-        if (screen.peak(c) >= 0) {
-          const long first = r.band->groups[gi].first;
-          double bound = screen.peak(c);
-          for (long i = 0; i < w; ++i)
-            bound += r.band->group_bound(i, c) * std::abs(pf(first + i) - screen.at(i, c));
-          excess_bound = (bound * (1 + 1e-12) - r.limit) / r.limit;
-          if (excess_bound <= worst) continue;
-        }
-        order_.push_back({excess_bound, l, gi});
-      }
-    }
-    std::sort(order_.begin(), order_.end(),
-              [](const Pending& a, const Pending& b) { return a.excess_bound > b.excess_bound; });
-    for (const Pending& e : order_) {
-      if (e.excess_bound <= worst) break;
-      const Row& r = rows_[e.limit];
-      const long w = r.band->values.cols();
-      const BandRows::Group& g = r.band->groups[e.group];
-      const Eigen::Index c = static_cast<Eigen::Index>(e.group);
-      Screen& screen = screens_[e.limit];
-      double* v = value_.data() + g.begin;
-      evaluate_group(*r.band, r.offset->data(), pf.data() + g.first, g, v);
-      const double peak = value_.segment(g.begin, g.count).cwiseAbs().maxCoeff();
-      screen.peak(c) = peak;
-      screen.at.col(c) = pf.segment(g.first, w);
-      const double excess = (peak - r.limit) / r.limit;
-      if (excess > worst) {
-        long k = 0;
-        while (std::abs(v[k]) != peak) ++k;
-        worst = excess, worst_id = id(e.limit, v[k] > 0, g.begin + k);
-      }
-    }
+    // Banded limits: only the knot-span groups that may hold the maximum are evaluated.
+    BandedLimitSearch::Hit hit;
+    if (bands_.search(pf.data(), worst, hit))
+      worst_id = id(band_row_[hit.band], hit.upper, hit.row);
     return worst_id;
   }
 
@@ -199,53 +156,9 @@ class WindowLimits : public ConstraintOracle {
   }
 
  private:
-  /// v = offset + values * pf over a group's samples, in one pass that vectorizes (the
-  /// band width is a template constant), summed in column order.
-  template <int W>
-  static void evaluate_group_fixed(const double* values, long stride, const double* offset,
-                                   const double* p, long count, double* v) {
-    for (long k = 0; k < count; ++k) {
-      double s = offset[k];
-      for (int i = 0; i < W; ++i) s += values[i * stride + k] * p[i];
-      v[k] = s;
-    }
-  }
-  static void evaluate_group(const BandRows& band, const double* offset, const double* p,
-                             const BandRows::Group& g, double* v) {
-    const long stride = band.values.rows(), w = band.values.cols();
-    const double* values = band.values.data() + g.begin;
-    offset += g.begin;
-    switch (w) {
-      case 4:
-        return evaluate_group_fixed<4>(values, stride, offset, p, g.count, v);
-      case 5:
-        return evaluate_group_fixed<5>(values, stride, offset, p, g.count, v);
-      case 6:
-        return evaluate_group_fixed<6>(values, stride, offset, p, g.count, v);
-      case 7:
-        return evaluate_group_fixed<7>(values, stride, offset, p, g.count, v);
-      case 8:
-        return evaluate_group_fixed<8>(values, stride, offset, p, g.count, v);
-      default:
-        for (long k = 0; k < g.count; ++k) {
-          double s = offset[k];
-          for (long i = 0; i < w; ++i) s += values[i * stride + k] * p[i];
-          v[k] = s;
-        }
-    }
-  }
-
-  struct Screen {
-    Eigen::VectorXd peak;  // per group: max |value| at the last evaluation; < 0: none yet
-    Eigen::MatrixXd at;    // width x groups: the group's coefficients then
-  };
   std::array<Row, kMaxRows> rows_{};
-  struct Pending {  // a group that may hold the most violated row
-    double excess_bound;
-    std::size_t limit, group;
-  };
-  std::array<Screen, kMaxRows> screens_;
-  std::vector<Pending> order_;
+  BandedLimitSearch bands_;
+  std::array<std::size_t, kMaxRows> band_row_{};  // the row of each band
   std::size_t count_ = 0;
   long k0_ = 0, len_ = 1, free_ = 0;
   double ts_ = 0;
@@ -633,16 +546,10 @@ class WindowSolver : public WindowEngine {
           for (long j = lo; j < hi; ++j) Lf.values(k - k0, j - first) = cols_.value(r, k, j + c0);
         }
         for (long j = kc0; j < c0; ++j) Lk(k - k0, j - kc0) = cols_.value(r, k, j);
-        if (Lf.groups.empty() || Lf.groups.back().first != Lf.first[k - k0])
-          Lf.groups.push_back({k - k0, 0, Lf.first[k - k0]});
-        ++Lf.groups.back().count;
       }
-      Lf.group_bound.resize(width, static_cast<Eigen::Index>(Lf.groups.size()));
-      for (std::size_t gi = 0; gi < Lf.groups.size(); ++gi) {
-        const BandRows::Group& g = Lf.groups[gi];
-        Lf.group_bound.col(static_cast<Eigen::Index>(gi)) =
-            Lf.values.middleRows(g.begin, g.count).cwiseAbs().colwise().maxCoeff().transpose();
-      }
+      group_band_rows(
+          len, width, [&](long k) { return Lf.first[k]; },
+          [&](long k, long i) { return Lf.values(k, i); }, Lf.groups, Lf.group_bound);
       w.limit_orders.push_back(r);
       w.limit_free.push_back(std::move(Lf));
       w.limit_known.push_back(std::move(Lk));

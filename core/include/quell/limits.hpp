@@ -2,6 +2,7 @@
 // served lazily to the QP (Eq. 8 and the note after it).
 #pragma once
 
+#include <memory>
 #include <vector>
 
 #include "quell/bspline.hpp"
@@ -17,6 +18,7 @@ class KinematicLimitConstraints : public ConstraintOracle {
   /// times in messages (windows of a limited look-ahead solve).
   KinematicLimitConstraints(const SampledBasis& basis, const LinearSystem& plant,
                             const Limits& limits, double sample_time_s, long first_sample = 0);
+  ~KinematicLimitConstraints() override;
 
   long most_violated(const Eigen::VectorXd& p, double tolerance) override;
   LinearConstraint constraint(long id) override;
@@ -32,12 +34,15 @@ class KinematicLimitConstraints : public ConstraintOracle {
     double value;
   };
   Eigen::VectorXd signal(const Limit& limit, const Eigen::VectorXd& p) const;
+  long id(std::size_t limit, bool upper, long sample) const;
+  struct CommandBands;  // command limits' knot-span groups and their bounded search
 
   const SampledBasis& basis_;
   const LinearSystem& plant_;
   double ts_;
   long first_sample_;
   std::vector<Limit> limits_;
+  std::unique_ptr<CommandBands> bands_;
 };
 
 }  // namespace quell
