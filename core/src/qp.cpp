@@ -115,6 +115,29 @@ bool QpWorkspace::recompute_multipliers() {
   return u.allFinite() && x_.allFinite();
 }
 
+/// x and u afresh from the active rows (rows whose multiplier came out negative leave, as
+/// in the warm start), with one step of iterative refinement of the active rows' residual.
+bool QpWorkspace::polish() {
+  for (;;) {
+    if (!recompute_multipliers()) return false;
+    Eigen::Index worst = -1;
+    double most_negative = 0;
+    for (Eigen::Index j = 0; j < q_; ++j)
+      if (!equality_[j] && u_(j) < most_negative) most_negative = u_(j), worst = j;
+    if (worst < 0) break;
+    drop_row(worst);
+  }
+  if (q_ == 0) return true;
+  auto du = rhs_.head(q_);
+  du.noalias() = c_.head(q_) - N_.leftCols(q_).transpose() * x_;
+  const auto L = L_.topLeftCorner(q_, q_);
+  L.triangularView<Eigen::Lower>().solveInPlace(du);
+  L.transpose().triangularView<Eigen::Upper>().solveInPlace(du);
+  u_.head(q_) += du;
+  x_.noalias() += V_.leftCols(q_) * du;
+  return du.allFinite();
+}
+
 QpStatus QpWorkspace::solve(const ScaledCholesky& factor, const Eigen::VectorXd& b,
                             const EqualityConstraints& eq, ConstraintOracle& oracle,
                             const QpSettings& settings, std::span<const long> warm_start) {
@@ -186,10 +209,19 @@ QpStatus QpWorkspace::solve(const ScaledCholesky& factor, const Eigen::VectorXd&
     for (Eigen::Index j = 0; j < q_; ++j) warm_kept_ += equality_[j] ? 0 : 1;
   }
 
+  bool polished = false;
   for (;;) {
     p_ = d.cwiseProduct(x_);
     const long next = oracle.most_violated(p_, settings.feasibility_tolerance);
-    if (next < 0) break;
+    if (next < 0) {
+      // Long solves accumulate rounding in the stepped x and u: recompute them on the active
+      // set and check the limits again at that point (it moved by the drift only).
+      if (polished || q_ == 0) break;
+      polished = true;
+      if (!polish()) return dependent();
+      continue;
+    }
+    polished = false;
     double cn = 0;
     oracle.constraint_into(next, a_, cn);
     a_.array() *= d.array();

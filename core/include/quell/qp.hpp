@@ -91,6 +91,7 @@ class QpWorkspace {
   void add_row(const Eigen::VectorXd& a, double zn, double c, double u, bool equality, long id);
   void drop_row(Eigen::Index j);
   bool recompute_multipliers();
+  bool polish();
 
   Eigen::Index q_ = 0;  // active rows (equalities first)
   // Scaled rows a_i, H^-1 a_i, and the Cholesky factor L of S = N^T H^-1 N, kept up to date as
