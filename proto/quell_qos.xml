@@ -100,6 +100,16 @@
       </qos>
     </data_writer>
     <data_reader profile_name="quell_keep_all">
+      <!-- A reader sends its first ACKNACK to a newly matched writer after 1 ms, not 70 ms:
+           until the writer answers, a sample it wrote after others (the service's command
+           writer serves every controller) waits for the earlier sequence numbers, and a new
+           controller's first command segment came 60-70 ms late. -->
+      <times>
+        <initialAcknackDelay>
+          <sec>0</sec>
+          <nanosec>1000000</nanosec>
+        </initialAcknackDelay>
+      </times>
       <topic>
         <historyQos>
           <kind>KEEP_ALL</kind>

@@ -9,6 +9,8 @@
 # (default 1) against the same server; each run prints the load average before it, since
 # on a loaded machine the latency measures the scheduler more than the service (the core's
 # own cost per segment, in CPU time: quell_bench_stream_segments).
+# DDS_QOS=FILE runs both sides with that QoS file instead of the build's proto/quell_qos.xml
+# (to compare builds of different QoS files in the same minutes).
 set -euo pipefail
 build="${1:?usage: dds_latency.sh BUILD_DIR [DOMAIN] [STREAMS] [REQUESTS] [RUNS]}"
 domain="${2:-90}"
@@ -17,10 +19,12 @@ requests="${4:-5}"
 runs="${5:-1}"
 repo="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
 work="$(mktemp -d)"
+qos=()
+if [[ -n ${DDS_QOS:-} ]]; then qos=(--dds-qos "$DDS_QOS"); fi
 trap 'kill -TERM "$server" 2>/dev/null; wait "$server" 2>/dev/null; rm -rf "$work"' EXIT
 
 "$build/bin/quell" serve --listen 127.0.0.1:0 --data "$work/data" --no-fsync \
-  --dds-domain "$domain" >"$work/serve.out" 2>"$work/serve.err" &
+  --dds-domain "$domain" "${qos[@]}" >"$work/serve.out" 2>"$work/serve.err" &
 server=$!
 for _ in $(seq 100); do grep -q "listening on" "$work/serve.out" 2>/dev/null && break; sleep 0.1; done
 url="$(sed -n 's/.*listening on \(http[^ ]*\).*/\1/p' "$work/serve.out" | head -1)"
@@ -43,12 +47,12 @@ service_part >/dev/null
 echo "## stream: seed butterfly, 10 kHz real time, 100-sample segments, $streams stream(s)"
 for run in $(seq "$runs"); do
   echo "run $run, $(nproc) cores, load average $(cut -d' ' -f1-3 /proc/loadavg)"
-  "$build/bin/quell-controller" --dds-domain "$domain" --streams "$streams" \
+  "$build/bin/quell-controller" --dds-domain "$domain" "${qos[@]}" --streams "$streams" \
     --stream-id "bench-$run" --stats-json "$work/stats.json" | grep -v "^stream "
   service_part
 done
 echo "## request/reply: seed butterfly job (2 axes x 10001 samples, 51 control points)"
 for i in $(seq "$requests"); do
-  "$build/bin/quell-controller" --dds-domain "$domain" --request "$work/result.json" \
+  "$build/bin/quell-controller" --dds-domain "$domain" "${qos[@]}" --request "$work/result.json" \
     --job "$repo/tests/data/seed_butterfly_job.json" --stream-id "rtt-$i"
 done
