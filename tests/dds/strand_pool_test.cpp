@@ -9,6 +9,7 @@
 #include <future>
 #include <memory>
 #include <string>
+#include <thread>
 #include <vector>
 
 namespace quell::dds {
@@ -128,6 +129,71 @@ TEST(StrandPool, AHeldStrandRunsNothingUntilReleased) {
   EXPECT_FALSE(later_ran.load());  // the one thread ran `other` first although `held` came first
   pool.release(held);
   EXPECT_EQ(later_done.get_future().wait_for(5s), std::future_status::ready);
+}
+
+TEST(StrandPool, RunHereRunsOnTheCallerOnlyWhenTheStrandIsFree) {
+  // A steady segment is answered on the DDS listener thread when nothing of its stream runs;
+  // otherwise it is queued behind its stream's work, in order.
+  StrandPool pool(1);
+  const auto strand = StrandPool::strand();
+  std::thread::id ran_on;
+  EXPECT_TRUE(pool.run_here(strand, [&] { ran_on = std::this_thread::get_id(); }));
+  EXPECT_EQ(ran_on, std::this_thread::get_id());
+
+  std::promise<void> release, started;
+  std::shared_future<void> released = release.get_future().share();
+  pool.post(strand, [&, released] {
+    started.set_value();
+    released.wait();
+  });
+  ASSERT_EQ(started.get_future().wait_for(5s), std::future_status::ready);
+  bool ran = false;
+  EXPECT_FALSE(pool.run_here(strand, [&] { ran = true; }));  // its task runs on the pool
+  EXPECT_FALSE(ran);
+  release.set_value();
+
+  std::promise<void> held;
+  pool.post(strand, [&] {
+    pool.hold(strand);
+    held.set_value();
+  });
+  ASSERT_EQ(held.get_future().wait_for(5s), std::future_status::ready);
+  EXPECT_FALSE(pool.run_here(strand, [&] { ran = true; }));  // held: its first reply waits
+  EXPECT_FALSE(ran);
+  pool.release(strand);
+}
+
+TEST(StrandPool, TasksAndIdleWorkAskedForDuringRunHereRunAfterIt) {
+  StrandPool pool(2);
+  std::vector<std::string> log;  // the strand's work never overlaps
+  std::atomic<int> running{0}, overlaps{0};
+  std::promise<void> idle_done, task_done;
+  int steps = 0;
+  const auto strand = StrandPool::strand([&] {
+    if (running.fetch_add(1) != 0) ++overlaps;
+    log.push_back("idle");
+    running.fetch_sub(1);
+    if (++steps == 1) idle_done.set_value();
+    return false;
+  });
+  EXPECT_TRUE(pool.run_here(strand, [&] {
+    running.fetch_add(1);
+    pool.want_idle(strand);
+    pool.post(strand, [&] {
+      if (running.fetch_add(1) != 0) ++overlaps;
+      log.push_back("posted");
+      running.fetch_sub(1);
+      task_done.set_value();
+    });
+    std::this_thread::sleep_for(50ms);  // a free thread would run them now if it could
+    log.push_back("here");
+    running.fetch_sub(1);
+  }));
+  ASSERT_EQ(task_done.get_future().wait_for(5s), std::future_status::ready);
+  ASSERT_EQ(idle_done.get_future().wait_for(5s), std::future_status::ready);
+  pool.stop();
+  EXPECT_EQ(overlaps.load(), 0);
+  EXPECT_EQ(log, (std::vector<std::string>{"here", "posted", "idle"}));
 }
 
 }  // namespace

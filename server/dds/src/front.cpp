@@ -25,13 +25,22 @@ namespace rtps = eprosima::fastrtps::rtps;
 
 namespace {
 
+// The next valid sample the reader holds, if any.
+template <typename T>
+bool take_valid(fdds::DataReader* reader, T& sample, fdds::SampleInfo& info) {
+  while (reader->take_next_sample(&sample, &info) == ReturnCode_t::RETCODE_OK) {
+    if (info.valid_data) return true;
+  }
+  return false;
+}
+
 // Calls `on_sample` for every valid sample the reader holds.
 template <typename T, typename F>
 void take_all(fdds::DataReader* reader, F&& on_sample) {
   T sample;
   fdds::SampleInfo info;
-  while (reader->take_next_sample(&sample, &info) == ReturnCode_t::RETCODE_OK) {
-    if (info.valid_data) on_sample(std::move(sample), info);
+  while (take_valid(reader, sample, info)) {
+    on_sample(std::move(sample), info);
     sample = T();
   }
 }
@@ -126,11 +135,18 @@ void DdsFront::Impl::start() {
     take_all<PlantModel>(
         reader, [this](PlantModel plant, const fdds::SampleInfo&) { store_plant(service, plant); });
   };
+  // One sample ahead: the router answers a segment on this thread only when no other waits.
   trajectory_listener.data = [this](fdds::DataReader* reader) {
-    take_all<TrajectorySegment>(
-        reader, [this](TrajectorySegment segment, const fdds::SampleInfo& info) {
-          streams.on_segment(std::move(segment), rtps::iHandle2GUID(info.publication_handle));
-        });
+    TrajectorySegment segment, next;
+    fdds::SampleInfo info, next_info;
+    for (bool have = take_valid(reader, segment, info); have;) {
+      const bool more = take_valid(reader, next, next_info);
+      streams.on_segment(std::move(segment), rtps::iHandle2GUID(info.publication_handle), more);
+      segment = std::move(next);
+      next = TrajectorySegment();
+      info = next_info;
+      have = more;
+    }
   };
   trajectory_listener.matched = [this](const fdds::SubscriptionMatchedStatus& info) {
     if (info.current_count_change < 0) {

@@ -30,6 +30,26 @@ void StrandPool::post(const std::shared_ptr<Strand>& strand, std::function<void(
   wake_.notify_one();
 }
 
+bool StrandPool::take(const std::shared_ptr<Strand>& strand) {
+  const std::lock_guard lock(mutex_);
+  if (stopping_ || strand->running_ || strand->held_ || !strand->tasks_.empty()) return false;
+  // It may still be in idle_: a thread that pops it sees it running and skips it; give_back
+  // schedules its idle work again.
+  strand->running_ = true;
+  return true;
+}
+
+void StrandPool::give_back(const std::shared_ptr<Strand>& strand) {
+  {
+    const std::lock_guard lock(mutex_);
+    strand->running_ = false;
+    if (stopping_) return;
+    schedule(strand);
+    if (ready_.empty() && idle_.empty()) return;
+  }
+  wake_.notify_one();
+}
+
 void StrandPool::want_idle(const std::shared_ptr<Strand>& strand) {
   {
     const std::lock_guard lock(mutex_);

@@ -2,6 +2,8 @@
 // order and one at a time, but on whichever thread is free, so a stream's segment never waits
 // behind another stream's work while a thread is idle. A strand may also have idle work (its
 // stream's work ahead, in small steps) that runs only while no strand has a task waiting.
+// A task may also run on the caller's thread when its strand is free (run_here): one thread
+// hand-off less for a stream's segment that arrives while nothing of its stream runs.
 // stop() (or the destructor) runs nothing more and joins; posting after stop() is ignored.
 #pragma once
 
@@ -43,6 +45,20 @@ class StrandPool {
     return std::make_shared<Strand>(std::move(idle));
   }
   void post(const std::shared_ptr<Strand>& strand, std::function<void()> task);
+  /// Runs `task` now on this thread if the strand is free (none of its tasks or idle work
+  /// runs, is queued or held, and the pool is not stopped): true. Otherwise false, and the
+  /// caller posts it. Its later tasks and idle work wait for it as for a posted task.
+  template <typename F>
+  bool run_here(const std::shared_ptr<Strand>& strand, F&& task) {
+    if (!take(strand)) return false;
+    struct Give {  // also when the task throws
+      StrandPool& pool;
+      const std::shared_ptr<Strand>& strand;
+      ~Give() { pool.give_back(strand); }
+    } give{*this, strand};
+    task();
+    return true;
+  }
   /// The strand's idle work is to run, step by step, until a step returns false.
   void want_idle(const std::shared_ptr<Strand>& strand);
   /// From a task of `strand`: none of its later tasks nor its idle work runs until
@@ -53,7 +69,9 @@ class StrandPool {
 
  private:
   void run();
-  void schedule(const std::shared_ptr<Strand>& strand);  // mutex_ held, strand not running
+  bool take(const std::shared_ptr<Strand>& strand);       // for run_here
+  void give_back(const std::shared_ptr<Strand>& strand);  // after run_here's task
+  void schedule(const std::shared_ptr<Strand>& strand);   // mutex_ held, strand not running
 
   std::mutex mutex_;
   std::condition_variable wake_;

@@ -29,7 +29,8 @@ std::size_t StreamRouter::open_streams() const {
   return streams_.size();
 }
 
-void StreamRouter::on_segment(TrajectorySegment segment, const rtps::GUID_t& writer) {
+void StreamRouter::on_segment(TrajectorySegment segment, const rtps::GUID_t& writer,
+                              bool more_waiting) {
   const Clock::time_point arrived = Clock::now();
   const std::string id = segment.stream_id();
   std::shared_ptr<StreamSession> session;
@@ -58,6 +59,15 @@ void StreamRouter::on_segment(TrajectorySegment segment, const rtps::GUID_t& wri
     strand = stream.strand;
     first_reply = !stream.replied;
     stream.replied = true;
+  }
+  // A steady segment whose stream is idle is answered here, on the DDS listener thread: the
+  // answer is ~0.03 ms of work, and a hand-off to a stream thread costs a wake-up that, on a
+  // busy machine, waits for a core. Segment 0 (opens the stream), the end (flushes, ~1 ms)
+  // and first replies (may wait for the match) go to the stream threads, as does a segment
+  // with more behind it in the reader, so that the stream threads take those meanwhile.
+  if (!more_waiting && !first_reply && segment.sequence_number() > 0 && !segment.end() &&
+      pool_.run_here(strand, [&] { process(session, strand, segment, writer, false, arrived); })) {
+    return;
   }
   auto shared = std::make_shared<TrajectorySegment>(std::move(segment));
   pool_.post(strand, [this, session, strand, shared, writer, first_reply, arrived] {
