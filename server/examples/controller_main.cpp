@@ -59,8 +59,9 @@ struct StreamOutcome {
   std::string message;
   std::vector<std::vector<double>> commands;  ///< per axis, from sample 0
   std::vector<double> latency_ms;             ///< per answered segment, in sequence order
-  double open_ms = 0;                         ///< segment 0: opens the stream
-  double end_ms = 0;                          ///< the end segment: flushes the rest
+  std::vector<double> listener_ms;  ///< the same, until the reply reached the DDS listener
+  double open_ms = 0;               ///< segment 0: opens the stream
+  double end_ms = 0;                ///< the end segment: flushes the rest
   long delay_samples = 0;
 };
 
@@ -84,7 +85,8 @@ StreamOutcome run_stream(dds::Controller& controller, const std::vector<Axis>& a
     } done{receiver_done};
     const auto wait = std::chrono::milliseconds(static_cast<long>(options.wait_s * 1e3));
     for (long answered = 0; answered < to_send && !interrupted; ++answered) {
-      const auto reply = controller.next_command(id, wait);
+      Clock::time_point arrived;
+      const auto reply = controller.next_command(id, wait, &arrived);
       if (!reply) {
         outcome.status = "no reply";
         outcome.message = "no command segment within " + std::to_string(options.wait_s) + " s";
@@ -97,6 +99,8 @@ StreamOutcome run_stream(dds::Controller& controller, const std::vector<Axis>& a
         if (seq < sent.size()) {
           const double ms = std::chrono::duration<double, std::milli>(now - sent[seq]).count();
           outcome.latency_ms.push_back(ms);
+          outcome.listener_ms.push_back(
+              std::chrono::duration<double, std::milli>(arrived - sent[seq]).count());
           if (seq == 0) outcome.open_ms = ms;
           if (static_cast<long>(seq) + 1 == segments) outcome.end_ms = ms;
         }
@@ -237,12 +241,13 @@ int run(const ControllerOptions& options) {
   }
   for (std::thread& t : threads) t.join();
 
-  std::vector<double> all, steady;
+  std::vector<double> all, steady, listener;
   int exit_code = 0;
   json stats = {{"streams", json::array()}};
   for (std::size_t s = 0; s < outcomes.size(); ++s) {
     const StreamOutcome& o = outcomes[s];
     all.insert(all.end(), o.latency_ms.begin(), o.latency_ms.end());
+    listener.insert(listener.end(), o.listener_ms.begin(), o.listener_ms.end());
     // Steady state: without the segment that opens the stream and the one that ends it.
     if (o.latency_ms.size() > 2)
       steady.insert(steady.end(), o.latency_ms.begin() + 1, o.latency_ms.end() - 1);
@@ -271,6 +276,13 @@ int run(const ControllerOptions& options) {
       {"p50", percentile(steady, 0.50)},
       {"p99", percentile(steady, 0.99)},
       {"max", steady.empty() ? 0.0 : *std::max_element(steady.begin(), steady.end())}};
+  // The part up to the controller's DDS listener thread, before the hand-off to the thread
+  // that waits for the replies: what a controller answering in its listener would see.
+  stats["listener_latency_ms"] = {
+      {"count", listener.size()},
+      {"p50", percentile(listener, 0.50)},
+      {"p99", percentile(listener, 0.99)},
+      {"max", listener.empty() ? 0.0 : *std::max_element(listener.begin(), listener.end())}};
   std::cout << std::fixed << std::setprecision(3) << "segment latency over " << all.size()
             << " segments: p50 " << stats["latency_ms"]["p50"].get<double>() << " ms, p99 "
             << stats["latency_ms"]["p99"].get<double>() << " ms, max "
@@ -278,7 +290,11 @@ int run(const ControllerOptions& options) {
             << "  steady state (" << steady.size() << " segments, without open and end): p50 "
             << stats["steady_latency_ms"]["p50"].get<double>() << " ms, p99 "
             << stats["steady_latency_ms"]["p99"].get<double>() << " ms, max "
-            << stats["steady_latency_ms"]["max"].get<double>() << " ms\n";
+            << stats["steady_latency_ms"]["max"].get<double>() << " ms\n"
+            << "  until the reply reached the controller's DDS listener: p50 "
+            << stats["listener_latency_ms"]["p50"].get<double>() << " ms, p99 "
+            << stats["listener_latency_ms"]["p99"].get<double>() << " ms, max "
+            << stats["listener_latency_ms"]["max"].get<double>() << " ms\n";
   for (std::size_t s = 0; s < outcomes.size() && s < 8; ++s) {
     std::cout << "  stream " << s << ": open " << outcomes[s].open_ms << " ms, end "
               << outcomes[s].end_ms << " ms\n";

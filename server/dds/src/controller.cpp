@@ -55,7 +55,11 @@ struct Controller::Impl {
   std::mutex mutex;
   std::condition_variable arrived;
   std::map<std::string, CompensationResult> results;
-  std::map<std::string, std::deque<CommandSegment>> commands;
+  struct Arrived {
+    CommandSegment segment;
+    std::chrono::steady_clock::time_point at;
+  };
+  std::map<std::string, std::deque<Arrived>> commands;
 
   Inbound<CompensationResult> result_listener{[this](CompensationResult result) {
     {
@@ -66,10 +70,11 @@ struct Controller::Impl {
     arrived.notify_all();
   }};
   Inbound<CommandSegment> command_listener{[this](CommandSegment segment) {
+    const auto now = std::chrono::steady_clock::now();
     {
       const std::lock_guard lock(mutex);
       const std::string id = segment.stream_id();
-      commands[id].push_back(std::move(segment));
+      commands[id].push_back({std::move(segment), now});
     }
     arrived.notify_all();
   }};
@@ -134,12 +139,14 @@ bool Controller::send_segment(const TrajectorySegment& segment) {
   return impl_->segment_writer->write(const_cast<TrajectorySegment*>(&segment));
 }
 
-std::optional<CommandSegment> Controller::next_command(const std::string& stream_id,
-                                                       std::chrono::milliseconds timeout) {
+std::optional<CommandSegment> Controller::next_command(
+    const std::string& stream_id, std::chrono::milliseconds timeout,
+    std::chrono::steady_clock::time_point* arrived) {
   std::unique_lock lock(impl_->mutex);
   auto& queue = impl_->commands[stream_id];
   if (!impl_->arrived.wait_for(lock, timeout, [&] { return !queue.empty(); })) return std::nullopt;
-  CommandSegment segment = std::move(queue.front());
+  CommandSegment segment = std::move(queue.front().segment);
+  if (arrived) *arrived = queue.front().at;
   queue.pop_front();
   return segment;
 }

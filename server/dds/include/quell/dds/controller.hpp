@@ -35,9 +35,11 @@ class Controller {
                                                     std::chrono::milliseconds timeout);
 
   bool send_segment(const TrajectorySegment& segment);
-  /// The next command segment of `stream_id` in arrival order, waiting up to `timeout`.
-  std::optional<CommandSegment> next_command(const std::string& stream_id,
-                                             std::chrono::milliseconds timeout);
+  /// The next command segment of `stream_id` in arrival order, waiting up to `timeout`;
+  /// `arrived` (if given) is set to when its sample reached this process's DDS listener.
+  std::optional<CommandSegment> next_command(
+      const std::string& stream_id, std::chrono::milliseconds timeout,
+      std::chrono::steady_clock::time_point* arrived = nullptr);
 
  private:
   struct Impl;
