@@ -35,7 +35,7 @@ void StreamRouter::on_segment(TrajectorySegment segment, const rtps::GUID_t& wri
   const std::string id = segment.stream_id();
   std::shared_ptr<StreamSession> session;
   std::shared_ptr<StrandPool::Strand> strand;
-  bool first_reply = false;
+  bool first_reply = false, alone = false;
   {
     const std::lock_guard lock(mutex_);
     auto found = streams_.find(id);
@@ -59,13 +59,16 @@ void StreamRouter::on_segment(TrajectorySegment segment, const rtps::GUID_t& wri
     strand = stream.strand;
     first_reply = !stream.replied;
     stream.replied = true;
+    alone = streams_.size() == 1;
   }
-  // A steady segment whose stream is idle is answered here, on the DDS listener thread: the
-  // answer is ~0.03 ms of work, and a hand-off to a stream thread costs a wake-up that, on a
-  // busy machine, waits for a core. Segment 0 (opens the stream), the end (flushes, ~1 ms)
-  // and first replies (may wait for the match) go to the stream threads, as does a segment
-  // with more behind it in the reader, so that the stream threads take those meanwhile.
-  if (!more_waiting && !first_reply && segment.sequence_number() > 0 && !segment.end() &&
+  // A steady segment of the only open stream, while that stream is idle, is answered here on
+  // the DDS listener thread: the answer is ~0.03 ms of work, and a hand-off to a stream
+  // thread costs a wake-up (0.02-0.3 ms measured) that, on a busy machine, waits for a core.
+  // Segment 0 (opens the stream), the end (flushes, ~1 ms) and first replies (may wait for
+  // the match) go to the stream threads, as do the segments of several streams (they arrive
+  // together: answered one after another here, the last waited longer; 8 streams, p50 0.36-0.9
+  // ms against 0.25-0.64 ms) and a segment with more behind it in the reader.
+  if (alone && !more_waiting && !first_reply && segment.sequence_number() > 0 && !segment.end() &&
       pool_.run_here(strand, [&] { process(session, strand, segment, writer, false, arrived); })) {
     return;
   }

@@ -1,5 +1,5 @@
 // Streams: routes each trajectory segment to its stream's session, on the DDS listener thread
-// for a steady segment of an idle stream, else on a few stream threads (never behind batch
+// for a steady segment of a lone idle stream, else on a few stream threads (never behind batch
 // jobs; a stream's segments in order, on whichever thread is free),
 // publishes the command segments, lets each stream work ahead between its segments, and
 // closes streams whose controller left or went silent.
@@ -41,9 +41,9 @@ class StreamRouter {
   StreamRouter(const StreamRouter&) = delete;
   StreamRouter& operator=(const StreamRouter&) = delete;
 
-  /// A segment from `writer` (the controller's trajectory writer). A steady segment of an idle
-  /// stream is answered before it returns (unless `more_waiting`: other segments wait in the
-  /// reader); the others are queued for the stream threads.
+  /// A segment from `writer` (the controller's trajectory writer). A steady segment of the only
+  /// open stream, when idle, is answered before it returns (unless `more_waiting`: other
+  /// segments wait in the reader); the others are queued for the stream threads.
   void on_segment(TrajectorySegment segment, const eprosima::fastrtps::rtps::GUID_t& writer,
                   bool more_waiting = false);
   /// That writer is gone: its streams are closed.
