@@ -1,7 +1,6 @@
 #include "stream_session.hpp"
 
 #include <cmath>
-#include <future>
 #include <type_traits>
 
 #include "quell/codec/limits.hpp"
@@ -12,9 +11,6 @@
 namespace quell::dds {
 
 namespace {
-
-// A thread of its own, or (libstdc++) the caller's at get() when no thread can be started.
-constexpr auto kOwnThread = std::launch::async | std::launch::deferred;
 
 std::string indexed(const std::string& name, std::size_t index) {
   return name + "[" + std::to_string(index) + "]";
@@ -108,17 +104,10 @@ void StreamSession::open(const TrajectorySegment& first, const codec::PlantResol
   for (std::size_t a = 0; a < first.axes().size(); ++a) {
     models.push_back(resolve_plant(first.axes()[a], indexed("axes", a), plants));
   }
-  // The axes are independent: all but the first are built on threads of their own, so that a
-  // stream with several axes opens in about one axis's time (~0.3 ms each) when a core is free.
-  std::vector<std::future<StreamingCompensator>> others;
-  for (std::size_t a = 1; a < models.size(); ++a) {
-    others.push_back(std::async(
-        kOwnThread, [&models, &settings, a] { return StreamingCompensator(models[a], settings); }));
-  }
   std::vector<StreamingCompensator> axes;
   for (std::size_t a = 0; a < models.size(); ++a) {
     try {
-      axes.push_back(a == 0 ? StreamingCompensator(models[0], settings) : others[a - 1].get());
+      axes.emplace_back(models[a], settings);
     } catch (const InvalidInput& error) {
       // Core names StreamSettings members (the typed lookahead's) or the plant's fields.
       const std::string& field = error.field();
@@ -189,21 +178,10 @@ CommandSegment StreamSession::process(const TrajectorySegment& segment,
   build_ahead_ = segment.sequence_number() > 0;
 
   std::vector<std::vector<double>> commands(axes_.size());
-  const auto feed = [&](std::size_t a) {
-    const SolverStatus status = axes_[a].push(segment.samples()[a], commands[a]);
-    return status == SolverStatus::kOptimal && segment.end() ? axes_[a].finish(commands[a])
-                                                             : status;
-  };
-  // The end flushes every axis (~0.25-1 ms each): the axes after the first on threads of their
-  // own. A steady segment (~0.01 ms per axis) stays on this thread.
-  std::vector<std::future<SolverStatus>> others;
-  if (segment.end()) {
-    for (std::size_t a = 1; a < axes_.size(); ++a) {
-      others.push_back(std::async(kOwnThread, feed, a));
-    }
-  }
   for (std::size_t a = 0; a < axes_.size(); ++a) {
-    const SolverStatus status = a == 0 || others.empty() ? feed(a) : others[a - 1].get();
+    const std::vector<double>& desired = segment.samples()[a];
+    SolverStatus status = axes_[a].push(desired, commands[a]);
+    if (status == SolverStatus::kOptimal && segment.end()) status = axes_[a].finish(commands[a]);
     if (status != SolverStatus::kOptimal) {
       ended_ = true;
       CommandSegment reply =
