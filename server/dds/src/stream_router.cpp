@@ -61,15 +61,16 @@ void StreamRouter::on_segment(TrajectorySegment segment, const rtps::GUID_t& wri
     stream.replied = true;
     alone = streams_.size() == 1;
   }
-  // A steady segment of the only open stream, while that stream is idle, is answered here on
-  // the DDS listener thread: the answer is ~0.03 ms of work, and a hand-off to a stream
-  // thread costs a wake-up (0.02-0.3 ms measured) that, on a busy machine, waits for a core.
-  // Segment 0 (opens the stream), the end (flushes, ~1 ms) and first replies (may wait for
-  // the match) go to the stream threads, as do the segments of several streams (they arrive
-  // together: answered one after another here, the last waited longer; 8 streams, p50 0.36-0.9
-  // ms against 0.25-0.64 ms) and a segment with more behind it in the reader.
-  if (alone && !more_waiting && !first_reply && segment.sequence_number() > 0 && !segment.end() &&
-      pool_.run_here(strand, [&] { process(session, strand, segment, writer, false, arrived); })) {
+  // A segment of the only open stream, while that stream is idle, is answered here on the
+  // DDS listener thread: a hand-off to a stream thread costs a wake-up (0.02-0.3 ms measured)
+  // that, on a busy machine, waits for a core. (A first reply that must wait for the match
+  // still waits on the waiter thread.) The segments of several streams go to the stream
+  // threads: they arrive together, and answered one after another here the last waited
+  // longer (8 streams: p50 0.36-0.9 ms against 0.25-0.64 ms with the hand-off); so does a
+  // segment with more behind it in the reader.
+  if (alone && !more_waiting && pool_.run_here(strand, [&] {
+        process(session, strand, segment, writer, first_reply, arrived);
+      })) {
     return;
   }
   auto shared = std::make_shared<TrajectorySegment>(std::move(segment));
