@@ -196,5 +196,26 @@ TEST(StrandPool, TasksAndIdleWorkAskedForDuringRunHereRunAfterIt) {
   EXPECT_EQ(log, (std::vector<std::string>{"here", "posted", "idle"}));
 }
 
+TEST(StrandPool, StopWaitsForARunHereTaskInProgress) {
+  // The router (owner of the pool) is destroyed after stop(): a segment being answered on the
+  // DDS listener thread at that moment must be done by then.
+  auto pool = std::make_unique<StrandPool>(1);
+  const auto strand = StrandPool::strand();
+  std::promise<void> entered;
+  std::atomic<bool> finished{false};
+  std::thread listener([&] {
+    pool->run_here(strand, [&] {
+      entered.set_value();
+      std::this_thread::sleep_for(100ms);
+      finished = true;
+    });
+  });
+  ASSERT_EQ(entered.get_future().wait_for(5s), std::future_status::ready);
+  pool->stop();
+  EXPECT_TRUE(finished.load());
+  listener.join();
+  EXPECT_FALSE(pool->run_here(strand, [] {}));  // stopped: nothing runs any more
+}
+
 }  // namespace
 }  // namespace quell::dds

@@ -10,8 +10,11 @@ StrandPool::StrandPool(int threads) {
 
 void StrandPool::stop() {
   {
-    const std::lock_guard lock(mutex_);
+    std::unique_lock lock(mutex_);
     stopping_ = true;
+    // A task running on a caller's thread (run_here) uses what the pool's owner is about to
+    // destroy: wait for it as for the threads.
+    here_done_.wait(lock, [this] { return here_ == 0; });
   }
   wake_.notify_all();
   for (std::thread& thread : threads_) {
@@ -36,6 +39,7 @@ bool StrandPool::take(const std::shared_ptr<Strand>& strand) {
   // It may still be in idle_: a thread that pops it sees it running and skips it; give_back
   // schedules its idle work again.
   strand->running_ = true;
+  ++here_;
   return true;
 }
 
@@ -43,6 +47,7 @@ void StrandPool::give_back(const std::shared_ptr<Strand>& strand) {
   {
     const std::lock_guard lock(mutex_);
     strand->running_ = false;
+    if (--here_ == 0) here_done_.notify_all();
     if (stopping_) return;
     schedule(strand);
     if (ready_.empty() && idle_.empty()) return;

@@ -4,7 +4,8 @@
 // stream's work ahead, in small steps) that runs only while no strand has a task waiting.
 // A task may also run on the caller's thread when its strand is free (run_here): one thread
 // hand-off less for a stream's segment that arrives while nothing of its stream runs.
-// stop() (or the destructor) runs nothing more and joins; posting after stop() is ignored.
+// stop() (or the destructor) runs nothing more and joins, also waiting for a run_here task in
+// progress (so it must not be called from one); posting after stop() is ignored.
 #pragma once
 
 #include <condition_variable>
@@ -78,6 +79,8 @@ class StrandPool {
   std::deque<std::shared_ptr<Strand>> ready_;  // strands with tasks, oldest first
   std::deque<std::shared_ptr<Strand>> idle_;   // strands wanting idle work, round robin
   bool stopping_ = false;
+  int here_ = 0;  // tasks running on callers' threads (run_here)
+  std::condition_variable here_done_;
   std::vector<std::thread> threads_;  ///< last: start after the members they use
 };
 
