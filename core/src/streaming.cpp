@@ -3,6 +3,10 @@
 #include "quell/streaming.hpp"
 
 #include <cmath>
+#include <deque>
+#include <mutex>
+#include <tuple>
+#include <utility>
 
 #include "quell/error.hpp"
 #include "window_solver.hpp"
@@ -12,36 +16,18 @@ namespace {
 
 constexpr int kMaxOrder = 3;
 
+using ColumnTables = std::vector<std::vector<std::vector<double>>>;  // [column <= m][order][k]
+
 /// Columns of a spline clamped at sample 0 with knots every h samples afterwards, unbounded.
 class UniformColumns : public ColumnSource {
  public:
-  UniformColumns(int degree, int h, double ts) : m_(degree), h_(h) {
-    // Knots in sample units: m+1 zeros, then h, 2h, ...; long enough that the first m+1
-    // columns (m clamped ones and the first interior one) are unaffected by its far end.
-    const int spans = 2 * m_ + 3;
-    Spline s;
-    s.degree = m_;
-    s.knots.assign(m_ + 1, 0.0);
-    for (int i = 1; i < spans; ++i) s.knots.push_back(i * h_);
-    s.knots.insert(s.knots.end(), m_ + 1, spans * static_cast<double>(h_));
-    tables_.assign(m_ + 1, std::vector<std::vector<double>>(kMaxOrder + 1));
-    for (int j = 0; j <= m_; ++j)
-      for (auto& t : tables_[j]) t.assign(end(j) - start(j), 0.0);
-    for (long k = 0; k < (2 * m_ + 1) * h_; ++k) {
-      const BasisPoint bp = evaluate_basis(s, static_cast<double>(k), kMaxOrder);
-      for (int i = 0; i <= m_; ++i) {
-        const int j = bp.first + i;
-        if (j > m_ || k < start(j) || k >= end(j)) continue;
-        for (int r = 0; r <= kMaxOrder; ++r)  // d/dt = (1/Ts) d/dk
-          tables_[j][r][k - start(j)] = bp.ders(r, i) / std::pow(ts, r);
-      }
-    }
-  }
+  UniformColumns(int degree, int h, double ts)
+      : m_(degree), h_(h), tables_(shared(degree, h, ts)) {}
 
   long start(long j) const override { return j <= m_ ? 0 : (j - m_) * h_; }
   long end(long j) const override { return (j + 1) * h_; }
   double value(int r, long k, long j) const override {
-    const auto& t = tables_[std::min<long>(j, m_)][r];  // interior columns share column m's shape
+    const auto& t = (*tables_)[std::min<long>(j, m_)][r];  // interior columns share column m's
     const long i = k - start(j);
     return i >= 0 && i < static_cast<long>(t.size()) ? t[i] : 0.0;
   }
@@ -53,9 +39,59 @@ class UniformColumns : public ColumnSource {
   long columns_for(long count) const { return std::max<long>(m_ + 1, (count - 1) / h_ + m_); }
 
  private:
+  static ColumnTables build(int m, long h, double ts) {
+    const auto start = [h, m](long j) { return j <= m ? 0 : (j - m) * h; };
+    const auto end = [h](long j) { return (j + 1) * h; };
+    // Knots in sample units: m+1 zeros, then h, 2h, ...; long enough that the first m+1
+    // columns (m clamped ones and the first interior one) are unaffected by its far end.
+    const int spans = 2 * m + 3;
+    Spline s;
+    s.degree = m;
+    s.knots.assign(m + 1, 0.0);
+    for (int i = 1; i < spans; ++i) s.knots.push_back(static_cast<double>(i * h));
+    s.knots.insert(s.knots.end(), m + 1, spans * static_cast<double>(h));
+    ColumnTables tables(m + 1, std::vector<std::vector<double>>(kMaxOrder + 1));
+    for (int j = 0; j <= m; ++j)
+      for (auto& t : tables[j]) t.assign(end(j) - start(j), 0.0);
+    for (long k = 0; k < (2 * m + 1) * h; ++k) {
+      const BasisPoint bp = evaluate_basis(s, static_cast<double>(k), kMaxOrder);
+      for (int i = 0; i <= m; ++i) {
+        const int j = bp.first + i;
+        if (j > m || k < start(j) || k >= end(j)) continue;
+        for (int r = 0; r <= kMaxOrder; ++r)  // d/dt = (1/Ts) d/dk
+          tables[j][r][k - start(j)] = bp.ders(r, i) / std::pow(ts, r);
+      }
+    }
+    return tables;
+  }
+
+  /// The tables depend on (degree, h, Ts) only: the last few (small ones) are kept, so that a
+  /// stream opening with the settings of a recent one skips their evaluation (~60 % of a
+  /// compensator's construction, ~2.9 M instructions at degree 5, h = 100).
+  static std::shared_ptr<const ColumnTables> shared(int m, long h, double ts) {
+    using Key = std::tuple<int, long, double>;
+    static std::mutex mutex;
+    static std::deque<std::pair<Key, std::shared_ptr<const ColumnTables>>> recent;
+    constexpr std::size_t kKept = 4;
+    constexpr long kMaxKeptValues = 1L << 17;  // 1 MB of doubles
+    const Key key{m, h, ts};
+    {
+      const std::lock_guard lock(mutex);
+      for (const auto& [k, tables] : recent)
+        if (k == key) return tables;
+    }
+    auto tables = std::make_shared<const ColumnTables>(build(m, h, ts));
+    if (static_cast<long>(m + 1) * (kMaxOrder + 1) * (m + 1) * h <= kMaxKeptValues) {
+      const std::lock_guard lock(mutex);
+      recent.emplace_front(key, tables);
+      if (recent.size() > kKept) recent.pop_back();
+    }
+    return tables;
+  }
+
   int m_;
   long h_;
-  std::vector<std::vector<std::vector<double>>> tables_;  // [column <= m][order][sample]
+  std::shared_ptr<const ColumnTables> tables_;
 };
 
 void validate_stream(const PlantModel& plant, const StreamSettings& s) {
