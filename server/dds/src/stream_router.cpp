@@ -29,12 +29,13 @@ std::size_t StreamRouter::open_streams() const {
   return streams_.size();
 }
 
-void StreamRouter::on_segment(TrajectorySegment segment, const rtps::GUID_t& writer) {
+void StreamRouter::on_segment(TrajectorySegment segment, const rtps::GUID_t& writer,
+                              bool more_waiting) {
   const Clock::time_point arrived = Clock::now();
   const std::string id = segment.stream_id();
   std::shared_ptr<StreamSession> session;
   std::shared_ptr<StrandPool::Strand> strand;
-  bool first_reply = false;
+  bool first_reply = false, alone = false;
   {
     const std::lock_guard lock(mutex_);
     auto found = streams_.find(id);
@@ -58,6 +59,19 @@ void StreamRouter::on_segment(TrajectorySegment segment, const rtps::GUID_t& wri
     strand = stream.strand;
     first_reply = !stream.replied;
     stream.replied = true;
+    alone = streams_.size() == 1;
+  }
+  // A segment of the only open stream, while that stream is idle, is answered here on the
+  // DDS listener thread: a hand-off to a stream thread costs a wake-up (0.02-0.3 ms measured)
+  // that, on a busy machine, waits for a core. (A first reply that must wait for the match
+  // still waits on the waiter thread.) The segments of several streams go to the stream
+  // threads: they arrive together, and answered one after another here the last waited
+  // longer (8 streams: p50 0.36-0.9 ms against 0.25-0.64 ms with the hand-off); so does a
+  // segment with more behind it in the reader.
+  if (alone && !more_waiting && pool_.run_here(strand, [&] {
+        process(session, strand, segment, writer, first_reply, arrived);
+      })) {
+    return;
   }
   auto shared = std::make_shared<TrajectorySegment>(std::move(segment));
   pool_.post(strand, [this, session, strand, shared, writer, first_reply, arrived] {
