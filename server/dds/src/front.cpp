@@ -3,6 +3,7 @@
 #include <functional>
 #include <memory>
 #include <mutex>
+#include <shared_mutex>
 #include <string>
 
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
@@ -45,19 +46,32 @@ void take_all(fdds::DataReader* reader, F&& on_sample) {
   }
 }
 
-// A DataReaderListener from lambdas.
+// A DataReaderListener from lambdas, with a gate: the handlers they call (the stream router,
+// the request handler) are destroyed before the participant whose threads call back.
 class Listener : public fdds::DataReaderListener {
  public:
   std::function<void(fdds::DataReader*)> data;
   std::function<void(const fdds::SubscriptionMatchedStatus&)> matched;
 
   void on_data_available(fdds::DataReader* reader) override {
-    if (data) data(reader);
+    const std::shared_lock lock(gate_);
+    if (open_ && data) data(reader);
   }
   void on_subscription_matched(fdds::DataReader*,
                                const fdds::SubscriptionMatchedStatus& info) override {
-    if (matched) matched(info);
+    const std::shared_lock lock(gate_);
+    if (open_ && matched) matched(info);
   }
+
+  /// Waits for a callback in progress; none runs after it returns.
+  void close() {
+    const std::unique_lock lock(gate_);
+    open_ = false;
+  }
+
+ private:
+  std::shared_mutex gate_;
+  bool open_ = true;
 };
 
 // Stores a plant published on quell/plants, or logs why not (plants have no reply topic).
@@ -185,8 +199,11 @@ void DdsFront::Impl::stop() {
     inbox->requests = nullptr;
     inbox->front = nullptr;
   }
-  // Listeners may still deliver: the handlers ignore work from now on. The participant goes
-  // after these threads, when Impl is destroyed.
+  // The participant's threads may still call back until Impl is destroyed: from here on the
+  // listeners drop what arrives, and no callback is inside the router or the request handler
+  // when they stop (a segment answered on the listener thread, a writer that left).
+  for (Listener* listener : {&request_listener, &plant_listener, &trajectory_listener})
+    listener->close();
   requests.stop();
   streams.stop();
 }
