@@ -12,8 +12,16 @@ namespace {
 template <int W, bool RowMajor>
 void evaluate_fixed(const double* values, long ld, const double* offset, const double* p,
                     long count, double* v) {
+  if (!offset) {  // its own loop: no branch per row
+    for (long k = 0; k < count; ++k) {
+      double s = 0.0;
+      for (int i = 0; i < W; ++i) s += values[RowMajor ? k * ld + i : i * ld + k] * p[i];
+      v[k] = s;
+    }
+    return;
+  }
   for (long k = 0; k < count; ++k) {
-    double s = offset ? offset[k] : 0.0;
+    double s = offset[k];
     for (int i = 0; i < W; ++i) s += values[RowMajor ? k * ld + i : i * ld + k] * p[i];
     v[k] = s;
   }
@@ -101,14 +109,13 @@ bool BandedLimitSearch::search(const double* p, double& worst, Hit& hit) {
     Screen& screen = screens_[e.band];
     double* v = value_.data();
     evaluate_group(b, g, p, v);
-    double peak = 0;
-    long at = 0;
-    for (long k = 0; k < g.count; ++k)
-      if (std::abs(v[k]) > peak) peak = std::abs(v[k]), at = k;
+    const double peak = Eigen::Map<const Eigen::VectorXd>(v, g.count).cwiseAbs().maxCoeff();
     screen.peak(c) = peak;
     screen.at.col(c) = Eigen::Map<const Eigen::VectorXd>(p + g.first, b.width);
     const double excess = (peak - b.limit) / b.limit;
     if (excess > worst) {
+      long at = 0;
+      while (std::abs(v[at]) != peak) ++at;
       worst = excess;
       hit = {e.band, g.begin + at, v[at] > 0};
       found = true;

@@ -22,14 +22,16 @@ struct BandGroup {
   long begin, count, first;
 };
 
-/// Groups rows 0 .. rows - 1 by equal consecutive first(k) and bounds each group's entries:
-/// bound(i, g) = max |value(k, i)| over the group's rows.
-template <class First, class Value>
-void group_band_rows(long rows, long width, First first, Value value,
+/// Groups rows 0 .. rows - 1 by knot span (rows of one span share first(k)) and bounds each
+/// group's entries: bound(i, g) = max |value(k, i)| over the group's rows. Spans, not equal
+/// `first`: a window's last spans share the clamped first column, and one group of them all
+/// would be evaluated whole whenever any of them may be violated.
+template <class First, class Span, class Value>
+void group_band_rows(long rows, long width, First first, Span span, Value value,
                      std::vector<BandGroup>& groups, Eigen::MatrixXd& bound) {
   groups.clear();
   for (long k = 0; k < rows; ++k) {
-    if (groups.empty() || groups.back().first != first(k)) groups.push_back({k, 0, first(k)});
+    if (k == 0 || span(k) != span(k - 1)) groups.push_back({k, 0, first(k)});
     ++groups.back().count;
   }
   bound.setZero(width, static_cast<Eigen::Index>(groups.size()));
