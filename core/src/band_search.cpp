@@ -10,8 +10,9 @@ namespace {
 /// v[k] = offset[k] + sum_i values(k, i) p[i] over `count` rows, summed in column order;
 /// the band width is a template constant so that the loop over rows vectorizes.
 template <int W, bool RowMajor>
-void evaluate_fixed(const double* values, long ld, const double* offset, const double* p,
-                    long count, double* v) {
+[[gnu::always_inline]] inline void evaluate_fixed(const double* values, long ld,
+                                                  const double* offset, const double* p, long count,
+                                                  double* v) {
   if (!offset) {  // its own loop: no branch per row
     for (long k = 0; k < count; ++k) {
       double s = 0.0;
@@ -28,8 +29,9 @@ void evaluate_fixed(const double* values, long ld, const double* offset, const d
 }
 
 template <bool RowMajor>
-void evaluate_any(const double* values, long ld, long width, const double* offset, const double* p,
-                  long count, double* v) {
+[[gnu::always_inline]] inline void evaluate_any(const double* values, long ld, long width,
+                                                const double* offset, const double* p, long count,
+                                                double* v) {
   switch (width) {
     case 4:
       return evaluate_fixed<4, RowMajor>(values, ld, offset, p, count, v);
@@ -51,6 +53,11 @@ void evaluate_any(const double* values, long ld, long width, const double* offse
 }
 
 /// The values of rows g.begin .. g.begin + g.count - 1 at p (the full coefficient vector).
+/// Most of a binding-limits QP's time: also built for AVX2 (4 rows per instruction instead of
+/// 2), picked at load time where the CPU has it. No FMA, so the sums are the same numbers.
+#if defined(__GNUC__) && defined(__x86_64__) && defined(__GLIBC__)  // ifunc
+__attribute__((target_clones("avx2", "default")))
+#endif
 void evaluate_group(const BandedLimitSearch::Band& b, const BandGroup& g, const double* p,
                     double* v) {
   const double* offset = b.offset ? b.offset + g.begin : nullptr;
