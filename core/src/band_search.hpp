@@ -23,24 +23,38 @@ struct BandGroup {
 };
 
 /// Groups rows 0 .. rows - 1 by knot span (rows of one span share first(k)) and bounds each
-/// group's entries: bound(i, g) = max |value(k, i)| over the group's rows. Spans, not equal
-/// `first`: a window's last spans share the clamped first column, and one group of them all
-/// would be evaluated whole whenever any of them may be violated.
-template <class First, class Span, class Value>
-void group_band_rows(long rows, long width, First first, Span span, Value value,
-                     std::vector<BandGroup>& groups, Eigen::MatrixXd& bound) {
+/// group's entries: bound(i, g) = max |values(k, i)| over the group's rows, with values(k, i)
+/// at values[k * ld + i] when row_major, else values[i * ld + k]. Spans, not equal `first`: a
+/// window's last spans share the clamped first column, and one group of them all would be
+/// evaluated whole whenever any of them may be violated.
+template <class First, class Span>
+void group_band_rows(long rows, long width, First first, Span span, const double* values, long ld,
+                     bool row_major, std::vector<BandGroup>& groups, Eigen::MatrixXd& bound) {
   groups.clear();
   for (long k = 0; k < rows; ++k) {
     if (k == 0 || span(k) != span(k - 1)) groups.push_back({k, 0, first(k)});
     ++groups.back().count;
   }
-  bound.setZero(width, static_cast<Eigen::Index>(groups.size()));
-  for (std::size_t g = 0; g < groups.size(); ++g)
-    for (long k = groups[g].begin; k < groups[g].begin + groups[g].count; ++k)
-      for (long i = 0; i < width; ++i) {
-        double& b = bound(i, static_cast<Eigen::Index>(g));
-        b = std::max(b, std::abs(value(k, i)));
-      }
+  using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+  using Stride = Eigen::OuterStride<>;
+  bound.resize(width, static_cast<Eigen::Index>(groups.size()));
+  for (std::size_t g = 0; g < groups.size(); ++g) {
+    const BandGroup& G = groups[g];
+    auto col = bound.col(static_cast<Eigen::Index>(g));
+    if (row_major)
+      col = Eigen::Map<const RowMajor, 0, Stride>(values + G.begin * ld, G.count, width, Stride(ld))
+                .cwiseAbs()
+                .colwise()
+                .maxCoeff()
+                .transpose();
+    else
+      col =
+          Eigen::Map<const Eigen::MatrixXd, 0, Stride>(values + G.begin, G.count, width, Stride(ld))
+              .cwiseAbs()
+              .colwise()
+              .maxCoeff()
+              .transpose();
+  }
 }
 
 class BandedLimitSearch {

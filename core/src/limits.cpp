@@ -36,8 +36,7 @@ KinematicLimitConstraints::KinematicLimitConstraints(const SampledBasis& basis,
     auto& bound = bands_->bounds.emplace_back();
     detail::group_band_rows(
         Nr.rows(), Nr.width, [&](long k) { return Nr.first_col[k]; },
-        [&](long k) { return Nr.first_col[k]; }, [&](long k, long i) { return Nr.values(k, i); },
-        groups, bound);
+        [&](long k) { return Nr.first_col[k]; }, Nr.values.data(), Nr.width, true, groups, bound);
     bands_->search.add(
         {Nr.values.data(), Nr.width, true, Nr.width, &groups, &bound, nullptr, limits_[l].value});
     bands_->limit.push_back(l);

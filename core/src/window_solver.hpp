@@ -549,8 +549,8 @@ class WindowSolver : public WindowEngine {
       }
       group_band_rows(
           len, width, [&](long k) { return Lf.first[k]; },
-          [&](long k) { return cols_.first_column(k + k0); },
-          [&](long k, long i) { return Lf.values(k, i); }, Lf.groups, Lf.group_bound);
+          [&](long k) { return cols_.first_column(k + k0); }, Lf.values.data(), len, false,
+          Lf.groups, Lf.group_bound);
       w.limit_orders.push_back(r);
       w.limit_free.push_back(std::move(Lf));
       w.limit_known.push_back(std::move(Lk));
