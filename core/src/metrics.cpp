@@ -47,43 +47,71 @@ class SegmentTree {
       : path_(path), dims_(kDims > 0 ? kDims : path.dims), segments_(vertices - 1) {
     nodes_.reserve(4 * (segments_ / kLeaf + 1));  // leaves hold kLeaf / 2 .. kLeaf segments
     build(0, segments_);
+    // Per segment: start a, direction d = b - a, 1 / |d|^2 (0 for a repeated vertex), so that a
+    // distance needs no division (most of a query's time is these distances).
+    segment_data_.resize(static_cast<std::size_t>(segments_ * stride()));
+    for (Eigen::Index i = 0; i < segments_; ++i)
+      set_segment(&segment_data_[i * stride()], path_[i], path_[i + 1]);
+    // Per leaf: its chord (first to last vertex) and the largest distance of its vertices from
+    // it. The leaf's polyline lies within that width of the chord (distance to a segment is
+    // convex), so the chord distance minus the width bounds every segment's distance: on a
+    // gently curving path that skips most leaves a box cannot, when the error is large.
+    chord_data_.resize(nodes_.size() * stride());
+    chord_width_.assign(nodes_.size(), 0.0);
+    for (std::size_t id = 0; id < nodes_.size(); ++id) {
+      const Node& n = nodes_[id];
+      if (n.left >= 0) continue;
+      double* chord = &chord_data_[id * stride()];
+      set_segment(chord, path_[n.first], path_[n.last]);
+      for (Eigen::Index v = n.first + 1; v < n.last; ++v)
+        chord_width_[id] = std::max(chord_width_[id], std::sqrt(distance2(path_[v], chord)));
+    }
   }
 
-  /// Lowers b (squared distance) and sets nearest to any segment closer than b.
-  void nearest(const double* q, double& b, Eigen::Index& nearest) const {
-    struct Entry {
-      int node;
-      double d2;  // box distance, computed once
-    };
-    Entry stack[64];
+  /// Squared distance from q to segment i.
+  double distance2(const double* q, Eigen::Index i) const {
+    return distance2(q, &segment_data_[i * stride()]);
+  }
+
+  Eigen::Index segments() const { return segments_; }
+
+  /// The leaves whose box is nearer than sqrt(b) to the box [lo, hi]: every leaf that holds a
+  /// segment nearer than sqrt(b) to a point in that box.
+  void leaves_near(const double* lo, const double* hi, double b, std::vector<int>& leaves) const {
+    leaves.clear();
+    int stack[64];
     int top = 0;
-    stack[top++] = {0, box_distance2(nodes_[0], q)};
+    stack[top++] = 0;
     while (top > 0) {
-      const Entry e = stack[--top];
-      if (e.d2 >= b) continue;
-      const Node& n = nodes_[e.node];
+      const Node& n = nodes_[stack[--top]];
+      if (box_box_distance2(n, lo, hi) >= b) continue;
       if (n.left < 0) {
-        for (Eigen::Index i = n.first; i < n.last; ++i) {
-          const double d2 = point_segment_distance2<kDims>(q, path_[i], path_[i + 1], dims_);
-          if (d2 < b) b = d2, nearest = i;
-        }
+        leaves.push_back(static_cast<int>(&n - nodes_.data()));
         continue;
       }
-      // Push the farther child first: the nearer is searched first and shrinks b.
-      const Entry l{n.left, box_distance2(nodes_[n.left], q)};
-      const Entry r{n.right, box_distance2(nodes_[n.right], q)};
-      if (l.d2 <= r.d2) {
-        if (r.d2 < b) stack[top++] = r;
-        if (l.d2 < b) stack[top++] = l;
-      } else {
-        if (l.d2 < b) stack[top++] = l;
-        if (r.d2 < b) stack[top++] = r;
+      stack[top++] = n.right;
+      stack[top++] = n.left;
+    }
+  }
+
+  /// Lowers b (squared distance) and sets nearest to any segment of the given leaves closer
+  /// than b.
+  void nearest_in(const std::vector<int>& leaves, const double* q, double& b,
+                  Eigen::Index& nearest) const {
+    for (const int leaf : leaves) {
+      const Node& n = nodes_[leaf];
+      if (box_distance2(n, q) >= b) continue;
+      const double reach = (std::sqrt(b) + chord_width_[leaf]) * (1 + 1e-12);  // rounding
+      if (distance2(q, &chord_data_[leaf * stride()]) >= reach * reach) continue;
+      for (Eigen::Index i = n.first; i < n.last; ++i) {
+        const double d2 = distance2(q, i);
+        if (d2 < b) b = d2, nearest = i;
       }
     }
   }
 
  private:
-  static constexpr Eigen::Index kLeaf = 8;
+  static constexpr Eigen::Index kLeaf = 16;
   static constexpr int kMaxDims = 16;
   static constexpr int kBoxDims = kDims > 0 ? kDims : kMaxDims;  // small nodes for 2-3 axes
   struct Node {
@@ -120,19 +148,52 @@ class SegmentTree {
     return id;
   }
 
-  double box_distance2(const Node& n, const double* q) const {
+  // Gaps per axis as max(0, ...) without branches; kDims unrolls the loops for 2 and 3 axes.
+  double box_box_distance2(const Node& n, const double* lo, const double* hi) const {
+    const int dims = kDims > 0 ? kDims : dims_;
     double d2 = 0;
-    for (int d = 0; d < dims_; ++d) {
-      const double e = q[d] < n.lo[d] ? n.lo[d] - q[d] : (q[d] > n.hi[d] ? q[d] - n.hi[d] : 0.0);
+    for (int d = 0; d < dims; ++d) {
+      const double e = std::max(std::max(n.lo[d] - hi[d], lo[d] - n.hi[d]), 0.0);
       d2 += e * e;
     }
     return d2;
   }
 
+  double box_distance2(const Node& n, const double* q) const { return box_box_distance2(n, q, q); }
+
   const PointSet& path_;
   int dims_;
   Eigen::Index segments_;
+  std::size_t stride() const { return 2 * dims_ + 1; }
+
+  void set_segment(double* s, const double* a, const double* b) const {
+    double length2 = 0;
+    for (int d = 0; d < dims_; ++d) {
+      s[d] = a[d];
+      s[dims_ + d] = b[d] - a[d];
+      length2 += s[dims_ + d] * s[dims_ + d];
+    }
+    s[2 * dims_] = length2 > 0 ? 1 / length2 : 0.0;
+  }
+
+  /// Squared distance from q to the segment stored at s (a, d, 1 / |d|^2).
+  double distance2(const double* q, const double* s) const {
+    const int dims = kDims > 0 ? kDims : dims_;
+    double along = 0;
+    for (int d = 0; d < dims; ++d) along += (q[d] - s[d]) * s[dims + d];
+    const double t = std::clamp(along * s[2 * dims], 0.0, 1.0);
+    double e2 = 0;
+    for (int d = 0; d < dims; ++d) {
+      const double e = q[d] - s[d] - t * s[dims + d];
+      e2 += e * e;
+    }
+    return e2;
+  }
+
   std::vector<Node> nodes_;
+  std::vector<double> segment_data_;
+  std::vector<double> chord_data_;   // per node (leaves only): a, d, 1 / |d|^2
+  std::vector<double> chord_width_;  // per node (leaves only)
 };
 
 }  // namespace
@@ -166,27 +227,44 @@ DerivativePeaks finite_difference_peaks(const Eigen::VectorXd& x, double ts) {
 namespace {
 
 /// Exact nearest distances; kDims > 0 fixes the dimension at compile time (2 and 3 are common).
+/// Points go in groups of consecutive samples, which lie close together: one tree walk per
+/// group finds the leaves any of them can need, instead of one walk from the root per point.
 template <int kDims>
-void contour_errors_impl(const PointSet& path, const SegmentTree<kDims>& tree, Eigen::Index nv,
-                         const PointSet& points, Eigen::Index np, Eigen::VectorXd& out) {
-  const int dims = path.dims;
+void contour_errors_impl(const SegmentTree<kDims>& tree, int dims, const PointSet& points,
+                         Eigen::Index np, Eigen::VectorXd& out) {
+  constexpr Eigen::Index kGroup = 16;
+  double bound[kGroup];
+  Eigen::Index nearest[kGroup];
+  double lo[16], hi[16];
+  std::vector<int> leaves;
   Eigen::Index previous_nearest = 0;
-  for (Eigen::Index k = 0; k < np; ++k) {
-    const double* q = points[k];
-    // A tight first bound: descend along the path from the previous point's nearest segment
-    // to a local minimum (the nearest point moves continuously), so the exact tree search
-    // below prunes almost everything.
-    Eigen::Index nearest = previous_nearest;
-    double b = point_segment_distance2<kDims>(q, path[nearest], path[nearest + 1], dims);
-    for (int step : {1, -1})
-      for (Eigen::Index i = nearest + step; i >= 0 && i + 1 < nv; i += step) {
-        const double d2 = point_segment_distance2<kDims>(q, path[i], path[i + 1], dims);
-        if (d2 >= b) break;
-        b = d2, nearest = i;
-      }
-    tree.nearest(q, b, nearest);
-    out(k) = std::sqrt(b);
-    previous_nearest = nearest;
+  for (Eigen::Index k0 = 0; k0 < np; k0 += kGroup) {
+    const Eigen::Index count = std::min(kGroup, np - k0);
+    double group_bound = 0;
+    for (int d = 0; d < dims; ++d) lo[d] = hi[d] = points[k0][d];
+    for (Eigen::Index j = 0; j < count; ++j) {
+      const double* q = points[k0 + j];
+      // A tight first bound: descend along the path from the previous point's nearest segment
+      // to a local minimum (the nearest point moves continuously), so that the group's walk
+      // and the exact search below prune almost everything.
+      Eigen::Index i_best = previous_nearest;
+      double b = tree.distance2(q, i_best);
+      for (int step : {1, -1})
+        for (Eigen::Index i = i_best + step; i >= 0 && i < tree.segments(); i += step) {
+          const double d2 = tree.distance2(q, i);
+          if (d2 >= b) break;
+          b = d2, i_best = i;
+        }
+      bound[j] = b, nearest[j] = previous_nearest = i_best;
+      group_bound = std::max(group_bound, b);
+      for (int d = 0; d < dims; ++d) lo[d] = std::min(lo[d], q[d]), hi[d] = std::max(hi[d], q[d]);
+    }
+    tree.leaves_near(lo, hi, group_bound, leaves);
+    for (Eigen::Index j = 0; j < count; ++j) {
+      tree.nearest_in(leaves, points[k0 + j], bound[j], nearest[j]);
+      out(k0 + j) = std::sqrt(bound[j]);
+    }
+    previous_nearest = nearest[count - 1];
   }
 }
 
@@ -196,7 +274,7 @@ void contour_errors_all(const PointSet& path, Eigen::Index nv,
                         std::vector<Eigen::VectorXd>& out) {
   const SegmentTree<kDims> tree(path, nv);  // one tree for every point set
   for (std::size_t s = 0; s < point_sets.size(); ++s)
-    contour_errors_impl<kDims>(path, tree, nv, PointSet(*point_sets[s]), point_sets[s]->rows(),
+    contour_errors_impl<kDims>(tree, path.dims, PointSet(*point_sets[s]), point_sets[s]->rows(),
                                out[s]);
 }
 

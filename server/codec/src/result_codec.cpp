@@ -1,11 +1,12 @@
 // quell::CompensationResult -> C3 result JSON.
-#include <charconv>
 #include <cmath>
+#include <cstring>
 #include <string>
 #include <vector>
 
 #include "quell/codec/enums.hpp"
 #include "quell/codec/json_codec.hpp"
+#include "quell/codec/shortest_double.hpp"
 
 namespace quell::codec {
 namespace {
@@ -73,17 +74,22 @@ void append_series(std::string& out, const Series& series) {
   out += ",\"";
   out += series.key;
   out += "\":[";
-  char buf[32];
+  // Written in place (a value is at most 24 characters and its comma; write_shortest wants
+  // kShortestDoubleChars of room), then cut to length: no capacity check per value.
   const Eigen::VectorXd& v = *series.values;
+  const std::size_t start = out.size();
+  out.resize(start + 25 * static_cast<std::size_t>(v.size()) + kShortestDoubleChars);
+  char* p = out.data() + start;
   for (Eigen::Index k = 0; k < v.size(); ++k) {
-    if (k) out += ',';
+    if (k) *p++ = ',';
     if (!std::isfinite(v(k))) {
-      out += "null";
+      std::memcpy(p, "null", 4);
+      p += 4;
       continue;
     }
-    const auto [end, ec] = std::to_chars(buf, buf + sizeof buf, v(k));
-    out.append(buf, ec == std::errc() ? end : buf);
+    p = write_shortest(p, v(k));
   }
+  out.resize(static_cast<std::size_t>(p - out.data()));
   out += ']';
 }
 
