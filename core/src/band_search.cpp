@@ -10,18 +10,28 @@ namespace {
 /// v[k] = offset[k] + sum_i values(k, i) p[i] over `count` rows, summed in column order;
 /// the band width is a template constant so that the loop over rows vectorizes.
 template <int W, bool RowMajor>
-void evaluate_fixed(const double* values, long ld, const double* offset, const double* p,
-                    long count, double* v) {
+[[gnu::always_inline]] inline void evaluate_fixed(const double* values, long ld,
+                                                  const double* offset, const double* p, long count,
+                                                  double* v) {
+  if (!offset) {  // its own loop: no branch per row
+    for (long k = 0; k < count; ++k) {
+      double s = 0.0;
+      for (int i = 0; i < W; ++i) s += values[RowMajor ? k * ld + i : i * ld + k] * p[i];
+      v[k] = s;
+    }
+    return;
+  }
   for (long k = 0; k < count; ++k) {
-    double s = offset ? offset[k] : 0.0;
+    double s = offset[k];
     for (int i = 0; i < W; ++i) s += values[RowMajor ? k * ld + i : i * ld + k] * p[i];
     v[k] = s;
   }
 }
 
 template <bool RowMajor>
-void evaluate_any(const double* values, long ld, long width, const double* offset, const double* p,
-                  long count, double* v) {
+[[gnu::always_inline]] inline void evaluate_any(const double* values, long ld, long width,
+                                                const double* offset, const double* p, long count,
+                                                double* v) {
   switch (width) {
     case 4:
       return evaluate_fixed<4, RowMajor>(values, ld, offset, p, count, v);
@@ -43,6 +53,11 @@ void evaluate_any(const double* values, long ld, long width, const double* offse
 }
 
 /// The values of rows g.begin .. g.begin + g.count - 1 at p (the full coefficient vector).
+/// Most of a binding-limits QP's time: also built for AVX2 (4 rows per instruction instead of
+/// 2), picked at load time where the CPU has it. No FMA, so the sums are the same numbers.
+#if defined(__GNUC__) && defined(__x86_64__) && defined(__GLIBC__)  // ifunc
+__attribute__((target_clones("avx2", "default")))
+#endif
 void evaluate_group(const BandedLimitSearch::Band& b, const BandGroup& g, const double* p,
                     double* v) {
   const double* offset = b.offset ? b.offset + g.begin : nullptr;
@@ -101,14 +116,13 @@ bool BandedLimitSearch::search(const double* p, double& worst, Hit& hit) {
     Screen& screen = screens_[e.band];
     double* v = value_.data();
     evaluate_group(b, g, p, v);
-    double peak = 0;
-    long at = 0;
-    for (long k = 0; k < g.count; ++k)
-      if (std::abs(v[k]) > peak) peak = std::abs(v[k]), at = k;
+    const double peak = Eigen::Map<const Eigen::VectorXd>(v, g.count).cwiseAbs().maxCoeff();
     screen.peak(c) = peak;
     screen.at.col(c) = Eigen::Map<const Eigen::VectorXd>(p + g.first, b.width);
     const double excess = (peak - b.limit) / b.limit;
     if (excess > worst) {
+      long at = 0;
+      while (std::abs(v[at]) != peak) ++at;
       worst = excess;
       hit = {e.band, g.begin + at, v[at] > 0};
       found = true;
