@@ -5,6 +5,7 @@
 #include <cmath>
 #include <string>
 
+#include "huge_pages.hpp"
 #include "quell/error.hpp"
 
 namespace quell {
@@ -310,7 +311,8 @@ SampledBasis sample_basis(const Spline& s, int samples, double sample_time_s, in
     M.cols = s.control_points();
     M.width = width;
     M.first_col.resize(samples);
-    M.values.resize(samples, width);
+    M.values.resize(samples, width);  // not yet touched: advise before the first write
+    detail::advise_huge_pages(M.values.data(), sizeof(double) * M.values.size());
   }
   // Within a knot span the basis functions are polynomials of degree m: take their Taylor
   // coefficients once per span (all m derivatives at its left knot) and evaluate by Horner.

@@ -213,13 +213,19 @@ AxisSolve solve_axis(const CompensationJob& job, const AxisJob& axis, const Spli
   out.status = SolverStatus::kOptimal;
   r.control_points = p.array() + u0;
   r.command = basis.N(0) * r.control_points;
-  r.predicted_output = simulate(plant, basis.N(0) * p).array() + u0;
-  r.uncompensated_output = simulate(plant, r.desired.array() - u0).array() + u0;
+  // In place where possible: every temporary of E samples is fresh memory (0.8 MB at 10^5
+  // samples), and first touches are slow on small VMs.
+  r.predicted_output = simulate(plant, basis.N(0) * p);
+  r.predicted_output.array() += u0;
+  r.uncompensated_output = simulate(plant, terms.front().target);  // x_d - u0
+  r.uncompensated_output.array() += u0;
   AxisMetrics& m = r.metrics;
-  m.rms_error = rms(r.desired - r.predicted_output);
-  m.max_error = max_abs(r.desired - r.predicted_output);
-  m.uncompensated_rms_error = rms(r.desired - r.uncompensated_output);
-  m.uncompensated_max_error = max_abs(r.desired - r.uncompensated_output);
+  Eigen::VectorXd error = r.desired - r.predicted_output;
+  m.rms_error = rms(error);
+  m.max_error = max_abs(error);
+  error = r.desired - r.uncompensated_output;  // same size: no new allocation
+  m.uncompensated_rms_error = rms(error);
+  m.uncompensated_max_error = max_abs(error);
   // Where limits bound N_r p, report exactly those values; else from the spline directly.
   const int sampled = static_cast<int>(basis.derivatives.size()) - 1;
   const std::vector<double> peaks =

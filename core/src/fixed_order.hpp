@@ -87,7 +87,8 @@ class Transition {
   bool block_diagonal() const { return block_diagonal_; }
   bool tridiagonal() const { return tridiagonal_; }
 
-  Vec operator*(const Vec& s) const {
+  // Inlined: called once per sample in the simulation loops.
+  [[gnu::always_inline]] inline Vec operator*(const Vec& s) const {
     if constexpr (N == 1) {
       return dense_.lazyProduct(s).eval();
     } else {
@@ -96,7 +97,7 @@ class Transition {
   }
 
  private:
-  Vec apply(const Vec& s) const {
+  [[gnu::always_inline]] inline Vec apply(const Vec& s) const {
     if constexpr (N == Eigen::Dynamic || N % 2 == 0) {  // odd orders are never block diagonal
       if (block_diagonal_) {
         // r(2b) = M(2b, 2b) s(2b) + M(2b, 2b+1) s(2b+1), r(2b+1) likewise: pairs swapped.

@@ -1,6 +1,7 @@
 // B-spline laws (partition of unity, derivatives, Eq. 10) and validation messages.
 #include <gtest/gtest.h>
 
+#include "huge_pages.hpp"
 #include "quell/bspline.hpp"
 #include "quell/error.hpp"
 
@@ -153,6 +154,25 @@ TEST(SampledBasis, EqualsPointEvaluationForRationalBases) {
               << "k " << k << " r " << r << " i " << i;
     }
   }
+}
+
+TEST(HugePages, AdviceStaysInsideTheBufferOnWholePages) {
+  constexpr std::uintptr_t huge = detail::kHugePageBytes;
+  // 4.8 MB starting 16 bytes past a huge page: the one whole page after the first boundary.
+  const auto r = detail::whole_huge_pages(5 * huge + 16, 4'800'000);
+  EXPECT_EQ(r.first, 6 * huge);
+  EXPECT_EQ(r.last, 7 * huge);
+  // Aligned and exactly two pages: both.
+  const auto exact = detail::whole_huge_pages(4 * huge, 2 * huge);
+  EXPECT_EQ(exact.first, 4 * huge);
+  EXPECT_EQ(exact.last, 6 * huge);
+  // Smaller than a page, or straddling one boundary only: nothing.
+  EXPECT_EQ(detail::whole_huge_pages(3 * huge + 8, huge).last, 0u);
+  EXPECT_EQ(detail::whole_huge_pages(3 * huge - 8, 100).last, 0u);
+  // The advice on a real buffer leaves its contents alone.
+  std::vector<double> buffer(1 << 20, 1.5);
+  detail::advise_huge_pages(buffer.data(), buffer.size() * sizeof(double));
+  for (double v : buffer) ASSERT_EQ(v, 1.5);
 }
 
 TEST(CommandDerivativePeaks, EqualSampledBasisPeaksForEachSplineKind) {
