@@ -17,7 +17,7 @@ Eigen::VectorXd simulate(const LinearSystem& g, const Eigen::VectorXd& u) {
     Eigen::VectorXd y(u.size());
     for (Eigen::Index k = 0; k < u.size(); ++k) {
       y(k) = C.dot(s) + g.D * u(k);
-      s = A * s + B * u(k);
+      A.step(s, B, u(k));
     }
     return y;
   });
@@ -33,7 +33,7 @@ Eigen::VectorXd simulate_adjoint(const LinearSystem& g, const Eigen::VectorXd& y
     Eigen::VectorXd z(y.size());
     for (Eigen::Index k = y.size() - 1; k >= 0; --k) {
       z(k) = g.D * y(k) + B.dot(mu);
-      mu = At * mu + Ct * y(k);
+      At.step(mu, Ct, y(k));
     }
     return z;
   });

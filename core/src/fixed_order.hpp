@@ -84,6 +84,23 @@ class Transition {
     }
   }
 
+  /// s <- M s + b u in one pass: the per-sample state update of the simulation loops (and,
+  /// with M = A^T and b = C^T, of the adjoint ones). Same operations in the same order as
+  /// `M * s + b * u`, so the same result, without the temporaries Eigen does not inline.
+  [[gnu::always_inline]] inline void step(Vec& s, const Vec& b, double u) const {
+    if constexpr (N != Eigen::Dynamic && N % 2 == 0) {
+      if (block_diagonal_) {
+        for (int i = 0; i < N; i += 2) {
+          const double s0 = s(i), s1 = s(i + 1);
+          s(i) = diag_(i) * s0 + pair_(i) * s1 + b(i) * u;
+          s(i + 1) = diag_(i + 1) * s1 + pair_(i + 1) * s0 + b(i + 1) * u;
+        }
+        return;
+      }
+    }
+    s = (*this * s + b * u).eval();
+  }
+
   bool block_diagonal() const { return block_diagonal_; }
   bool tridiagonal() const { return tridiagonal_; }
 

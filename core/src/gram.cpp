@@ -139,7 +139,7 @@ Eigen::MatrixXd gram(const LinearSystem& g, const BandedMatrix& M) {
     for (int k = start[j]; k < end[j]; ++k) {
       const double u = M.values(k, j - M.first_col[k]);
       y(offset[j] + k - start[j]) = Ct.dot(s) + g.D * u;
-      s = A * s + B * u;
+      A.step(s, B, u);
     }
     S[j] = s;
     if (uses[j] < 2) continue;
@@ -147,7 +147,7 @@ Eigen::MatrixXd gram(const LinearSystem& g, const BandedMatrix& M) {
     Vec m = Vec::Zero(nx);
     nu.segment(nu_offset[j] + length * nx, nx) = m;
     for (int t = length; t > 0; --t) {
-      m = At * m + Ct * y(offset[j] + t - 1);
+      At.step(m, Ct, y(offset[j] + t - 1));
       nu.segment(nu_offset[j] + (t - 1) * nx, nx) = m;
     }
   }
@@ -206,7 +206,7 @@ Eigen::MatrixXd gram(const LinearSystem& g, const BandedMatrix& M) {
           H(i, j) = H(j, i) = forced(i) + S[shape[i]].dot(mu);
         }
         if (k == start[j]) break;
-        mu = At * mu + Ct * yj(k - 1 - start[j]);
+        At.step(mu, Ct, yj(k - 1 - start[j]));
       }
       gvec = mu;
     }

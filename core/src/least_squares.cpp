@@ -1,6 +1,8 @@
 // Normal equations from the structured Gramian, and the KKT solve of Eq. 12.
 #include "quell/least_squares.hpp"
 
+#include <utility>
+
 #include "quell/filter.hpp"
 
 namespace quell {
@@ -9,15 +11,22 @@ NormalEquations build_normal_equations(const LinearSystem& plant,
                                        const std::vector<TrackingTerm>& terms) {
   NormalEquations ne;
   const int n = terms.front().basis->cols;
-  ne.H = Eigen::MatrixXd::Zero(n, n);
   ne.b = Eigen::VectorXd::Zero(n);
   for (const TrackingTerm& t : terms) {
     if (t.weight == 0.0) continue;
     const double w2 = t.weight * t.weight;
-    ne.H += w2 * filtered_gram(plant, *t.basis);
+    Eigen::MatrixXd gram = filtered_gram(plant, *t.basis);
+    // The first term takes the Gramian's storage: H is n x n (2 MB at n = 505) of fresh memory.
+    if (ne.H.size() == 0) {
+      ne.H = std::move(gram);
+      if (w2 != 1.0) ne.H *= w2;
+    } else {
+      ne.H += w2 * gram;
+    }
     ne.b += w2 * filtered_transpose_times(plant, *t.basis, t.target);
     ne.c += w2 * t.target.squaredNorm();
   }
+  if (ne.H.size() == 0) ne.H = Eigen::MatrixXd::Zero(n, n);
   return ne;
 }
 

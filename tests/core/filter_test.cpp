@@ -107,6 +107,13 @@ void expect_transition_matches_dense(const Eigen::MatrixXd& M, bool block, bool 
       const double expected = M.row(r).dot(Eigen::VectorXd(s));
       EXPECT_NEAR(got(r), expected, 1e-15 * (1 + std::abs(expected))) << "row " << r;
     }
+    // The fused update s <- M s + b u is the same arithmetic as the two products.
+    typename detail::Fixed<N>::Vec b(M.rows()), stepped = s;
+    for (auto& v : b) v = nd(rng);
+    const double u = nd(rng);
+    t.step(stepped, b, u);
+    const typename detail::Fixed<N>::Vec two_products = (t * s + b * u).eval();
+    for (Eigen::Index r = 0; r < M.rows(); ++r) EXPECT_EQ(stepped(r), two_products(r));
   }
 }
 
