@@ -84,10 +84,28 @@ class Transition {
     }
   }
 
+  /// s <- M s + b u in one pass: the per-sample state update of the simulation loops (and,
+  /// with M = A^T and b = C^T, of the adjoint ones). Same operations in the same order as
+  /// `M * s + b * u`, so the same result, without the temporaries Eigen does not inline.
+  [[gnu::always_inline]] inline void step(Vec& s, const Vec& b, double u) const {
+    if constexpr (N != Eigen::Dynamic && N % 2 == 0) {
+      if (block_diagonal_) {
+        for (int i = 0; i < N; i += 2) {
+          const double s0 = s(i), s1 = s(i + 1);
+          s(i) = diag_(i) * s0 + pair_(i) * s1 + b(i) * u;
+          s(i + 1) = diag_(i + 1) * s1 + pair_(i + 1) * s0 + b(i + 1) * u;
+        }
+        return;
+      }
+    }
+    s = (*this * s + b * u).eval();
+  }
+
   bool block_diagonal() const { return block_diagonal_; }
   bool tridiagonal() const { return tridiagonal_; }
 
-  Vec operator*(const Vec& s) const {
+  // Inlined: called once per sample in the simulation loops.
+  [[gnu::always_inline]] inline Vec operator*(const Vec& s) const {
     if constexpr (N == 1) {
       return dense_.lazyProduct(s).eval();
     } else {
@@ -96,7 +114,7 @@ class Transition {
   }
 
  private:
-  Vec apply(const Vec& s) const {
+  [[gnu::always_inline]] inline Vec apply(const Vec& s) const {
     if constexpr (N == Eigen::Dynamic || N % 2 == 0) {  // odd orders are never block diagonal
       if (block_diagonal_) {
         // r(2b) = M(2b, 2b) s(2b) + M(2b, 2b+1) s(2b+1), r(2b+1) likewise: pairs swapped.
