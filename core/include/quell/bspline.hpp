@@ -67,8 +67,9 @@ SampledBasis sample_basis(const Spline& spline, int samples, double sample_time_
                           int max_derivative);
 
 /// max over the samples of |d^r/dt^r (N p)| for r = 1..max_derivative (element r - 1), without
-/// sampling the basis: the same values as max |N_r p| of `sample_basis` up to rounding, at
-/// O(m) per sample and derivative and no O(E) memory (non-rational splines).
+/// sampling the basis: the same values as max |N_r p| of `sample_basis` up to rounding, with no
+/// O(E) memory; O(m) per sample and derivative (rational splines: one basis evaluation per
+/// sample).
 std::vector<double> command_derivative_peaks(const Spline& spline, const Eigen::VectorXd& p,
                                              int samples, double sample_time_s, int max_derivative);
 
