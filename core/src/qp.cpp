@@ -115,15 +115,21 @@ bool QpWorkspace::recompute_multipliers() {
   return u.allFinite() && x_.allFinite();
 }
 
+/// The active inequality row with the most negative multiplier, or -1 if none is negative.
+Eigen::Index QpWorkspace::most_negative_multiplier() const {
+  Eigen::Index worst = -1;
+  double most_negative = 0;
+  for (Eigen::Index j = 0; j < q_; ++j)
+    if (!equality_[j] && u_(j) < most_negative) most_negative = u_(j), worst = j;
+  return worst;
+}
+
 /// x and u afresh from the active rows (rows whose multiplier came out negative leave, as
 /// in the warm start), with one step of iterative refinement of the active rows' residual.
 bool QpWorkspace::polish() {
   for (;;) {
     if (!recompute_multipliers()) return false;
-    Eigen::Index worst = -1;
-    double most_negative = 0;
-    for (Eigen::Index j = 0; j < q_; ++j)
-      if (!equality_[j] && u_(j) < most_negative) most_negative = u_(j), worst = j;
+    const Eigen::Index worst = most_negative_multiplier();
     if (worst < 0) break;
     drop_row(worst);
   }
@@ -198,10 +204,7 @@ QpStatus QpWorkspace::solve(const ScaledCholesky& factor, const Eigen::VectorXd&
       full_step(zn, c, false, id);
     }
     for (;;) {
-      Eigen::Index worst = -1;
-      double most_negative = 0;
-      for (Eigen::Index j = 0; j < q_; ++j)
-        if (!equality_[j] && u_(j) < most_negative) most_negative = u_(j), worst = j;
+      const Eigen::Index worst = most_negative_multiplier();
       if (worst < 0) break;
       drop_row(worst);
       if (!recompute_multipliers()) return dependent();

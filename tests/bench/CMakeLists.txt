@@ -1,6 +1,16 @@
 # Benchmarks: built with the project (build/release/tests/bench/), run by hand; figures go into
 # README.md with the machine they came from.
 find_package(benchmark 1.7 REQUIRED)
+find_package(nlohmann_json 3.11 REQUIRED)
+
+# Benchmarks that read the seed jobs (tests/data) and reference outputs (tests/reference).
+function(quell_bench_reads_test_data target)
+  target_link_libraries(${target} PRIVATE quell::core nlohmann_json::nlohmann_json quell_warnings)
+  target_include_directories(${target} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+  target_compile_definitions(${target} PRIVATE
+    QUELL_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data"
+    QUELL_REFERENCE_DIR="${PROJECT_SOURCE_DIR}/tests/reference")
+endfunction()
 add_executable(quell_bench_core bench_core.cpp)
 target_link_libraries(quell_bench_core PRIVATE quell::core benchmark::benchmark quell_warnings)
 add_executable(quell_bench_stream bench_stream.cpp)
@@ -24,14 +34,8 @@ target_include_directories(quell_bench_identify PRIVATE ${PROJECT_SOURCE_DIR}/te
 
 # The patent's experiment in simulation (issue 8): Markdown tables on stdout; README
 # "Reproducing the patent's experiment". Plain executable (its own timing, child processes).
-find_package(nlohmann_json 3.11 REQUIRED)
 add_executable(quell_bench_patent bench_patent.cpp patent_methods.cpp patent_scaling.cpp)
-target_link_libraries(quell_bench_patent PRIVATE quell::core nlohmann_json::nlohmann_json
-                                                 quell_warnings)
-target_include_directories(quell_bench_patent PRIVATE ${PROJECT_SOURCE_DIR}/tests)
-target_compile_definitions(quell_bench_patent PRIVATE
-  QUELL_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data"
-  QUELL_REFERENCE_DIR="${PROJECT_SOURCE_DIR}/tests/reference")
+quell_bench_reads_test_data(quell_bench_patent)
 if(QUELL_BUILD_TESTS)
   # Smoke run: the tables on the real seed jobs, small scaling sizes, every --check assertion.
   add_test(NAME bench_patent_smoke COMMAND quell_bench_patent --quick --check)
@@ -40,9 +44,4 @@ endif()
 
 # Core cost of each segment of a DDS-sized stream (issue 5: segment latency p99 <= 2 ms).
 add_executable(quell_bench_stream_segments bench_stream_segments.cpp)
-target_link_libraries(quell_bench_stream_segments PRIVATE quell::core nlohmann_json::nlohmann_json
-                                                          quell_warnings)
-target_include_directories(quell_bench_stream_segments PRIVATE ${PROJECT_SOURCE_DIR}/tests)
-target_compile_definitions(quell_bench_stream_segments PRIVATE
-  QUELL_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data"
-  QUELL_REFERENCE_DIR="${PROJECT_SOURCE_DIR}/tests/reference")
+quell_bench_reads_test_data(quell_bench_stream_segments)
