@@ -101,6 +101,13 @@ void QpWorkspace::drop_row(Eigen::Index j) {
   --q_;
 }
 
+/// v <- S^-1 v for the active rows' S = N^T H^-1 N = L L^T (v has q_ entries).
+void QpWorkspace::solve_schur_in_place(Eigen::Ref<Eigen::VectorXd> v) const {
+  const auto L = L_.topLeftCorner(q_, q_);
+  L.triangularView<Eigen::Lower>().solveInPlace(v);
+  L.transpose().triangularView<Eigen::Upper>().solveInPlace(v);
+}
+
 /// The minimizer on the active rows' manifold and its multipliers: S u = c - N^T x0,
 /// x = x0 + V u (stationarity H x - b = N u).
 bool QpWorkspace::recompute_multipliers() {
@@ -108,9 +115,7 @@ bool QpWorkspace::recompute_multipliers() {
   if (q_ == 0) return true;
   auto u = u_.head(q_);
   u.noalias() = c_.head(q_) - N_.leftCols(q_).transpose() * x0_;
-  const auto L = L_.topLeftCorner(q_, q_);
-  L.triangularView<Eigen::Lower>().solveInPlace(u);
-  L.transpose().triangularView<Eigen::Upper>().solveInPlace(u);
+  solve_schur_in_place(u);
   x_.noalias() += V_.leftCols(q_) * u;
   return u.allFinite() && x_.allFinite();
 }
@@ -136,9 +141,7 @@ bool QpWorkspace::polish() {
   if (q_ == 0) return true;
   auto du = rhs_.head(q_);
   du.noalias() = c_.head(q_) - N_.leftCols(q_).transpose() * x_;
-  const auto L = L_.topLeftCorner(q_, q_);
-  L.triangularView<Eigen::Lower>().solveInPlace(du);
-  L.transpose().triangularView<Eigen::Upper>().solveInPlace(du);
+  solve_schur_in_place(du);
   u_.head(q_) += du;
   x_.noalias() += V_.leftCols(q_) * du;
   return du.allFinite();

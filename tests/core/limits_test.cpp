@@ -3,9 +3,11 @@
 // against an exhaustive scan of every sample of every limit, on random jobs: the same row at
 // every QP iterate, the same QP result, and every limit held.
 #include <random>
+#include <string>
 
 #include <gtest/gtest.h>
 
+#include "qp_checks.hpp"
 #include "quell/filter.hpp"
 #include "quell/limits.hpp"
 #include "quell/qp.hpp"
@@ -159,16 +161,7 @@ TEST(KinematicLimits, GroupSearchQpEqualsTheExhaustiveScanQpAndHoldsEveryLimit) 
             << trial;
       }
     }
-    // KKT: H p - b = Q^T lambda + sum u_i a_i with u_i >= 0 on tight rows.
-    Eigen::VectorXd residual =
-        j.ne.H * fast.p - j.ne.b - j.eq.Q.transpose() * fast.equality_multipliers;
-    for (std::size_t i = 0; i < fast.active_ids.size(); ++i) {
-      const LinearConstraint c = oracle.constraint(fast.active_ids[i]);
-      EXPECT_GE(fast.active_multipliers[i], 0.0);
-      EXPECT_NEAR(c.a.dot(fast.p), c.c, 1e-9 * std::abs(c.c));
-      residual -= fast.active_multipliers[i] * c.a;
-    }
-    EXPECT_LE(residual.cwiseAbs().maxCoeff(), 1e-8 * j.ne.b.cwiseAbs().maxCoeff()) << trial;
+    testing::expect_kkt(j.ne, j.eq, fast, oracle, "trial " + std::to_string(trial));
     binding += fast.active_constraints > 0 ? 1 : 0;
   }
   EXPECT_GE(binding, 10);  // the limits bound in most jobs

@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include "qp_checks.hpp"
 #include "quell/error.hpp"
 #include "quell/filter.hpp"
 #include "quell/limits.hpp"
@@ -70,16 +71,8 @@ TEST(Qp, ActiveLimitsHoldAndTheKktCertificateChecksOut) {
   EXPECT_LE(simulate(pr.g, pr.basis.N(1) * qp.p).cwiseAbs().maxCoeff(),
             limits.output.velocity().value() * (1 + 1e-9));
   EXPECT_LE(oracle.worst_ratio(qp.p), 1 + 1e-9);
-  // KKT: H p - b = Q^T lambda + sum u_i a_i, u_i >= 0, active rows tight, Q p = z.
-  Eigen::VectorXd residual =
-      pr.ne.H * qp.p - pr.ne.b - pr.eq.Q.transpose() * qp.equality_multipliers;
-  for (std::size_t i = 0; i < qp.active_ids.size(); ++i) {
-    const LinearConstraint c = oracle.constraint(qp.active_ids[i]);
-    EXPECT_GE(qp.active_multipliers[i], 0.0);
-    EXPECT_NEAR(c.a.dot(qp.p), c.c, 1e-9 * std::abs(c.c));
-    residual -= qp.active_multipliers[i] * c.a;
-  }
-  EXPECT_LE(residual.cwiseAbs().maxCoeff(), 1e-8 * pr.ne.b.cwiseAbs().maxCoeff());
+  // KKT, and Q p = z.
+  testing::expect_kkt(pr.ne, pr.eq, qp, oracle);
   EXPECT_LE((pr.eq.Q * qp.p - pr.eq.z).cwiseAbs().maxCoeff(),
             1e-14 * pr.eq.Q.cwiseAbs().maxCoeff() * qp.p.cwiseAbs().maxCoeff());
 }

@@ -91,6 +91,7 @@ class QpWorkspace {
   void add_row(const Eigen::VectorXd& a, double zn, double c, double u, bool equality, long id);
   void drop_row(Eigen::Index j);
   bool recompute_multipliers();
+  void solve_schur_in_place(Eigen::Ref<Eigen::VectorXd> v) const;
   Eigen::Index most_negative_multiplier() const;
   bool polish();
 
