@@ -31,6 +31,22 @@ class UniformColumns : public ColumnSource {
     const long i = k - start(j);
     return i >= 0 && i < static_cast<long>(t.size()) ? t[i] : 0.0;
   }
+  /// The interior columns share column m's table: sum_j t[k - start(j)] p_j with direct
+  /// indexing (a third of a stream's cost per emitted sample went to value() calls).
+  double combine(int r, long k, long first, long last, const double* p) const override {
+    double u = 0;
+    long j = first;
+    for (; j < last && j < m_; ++j) {  // the clamped start columns
+      const std::vector<double>& t = (*tables_)[j][r];
+      if (k < static_cast<long>(t.size())) u += t[k] * p[j - first];
+    }
+    if (j == last) return u;
+    const std::vector<double>& t = (*tables_)[m_][r];
+    const long size = static_cast<long>(t.size());
+    for (long i = k - (j - m_) * h_; j < last; ++j, i -= h_)
+      if (i >= 0 && i < size) u += t[i] * p[j - first];
+    return u;
+  }
   long shape(long j) const override { return j >= m_ ? h_ : 0; }
   int degree() const override { return m_; }
   long first_column(long k) const override { return k / h_; }

@@ -237,10 +237,8 @@ class WindowSolver : public WindowEngine {
   /// d^r/dt^r of the committed command at sample k < final_samples() (deviation form).
   double command(int order, long k) const override {
     const long first = cols_.first_column(k);
-    double u = 0;
-    for (long j = first; j < std::min(n_, first + degree_plus_1_); ++j)
-      u += cols_.value(order, k, j) * coefficient(j);
-    return u;
+    const long last = std::min(n_, first + degree_plus_1_);
+    return first < last ? cols_.combine(order, k, first, last, p_.data() + (first - p_base_)) : 0;
   }
 
   double coefficient(long j) const override { return p_[j - p_base_]; }
@@ -494,6 +492,31 @@ class WindowSolver : public WindowEngine {
     y.tail(len - lead) = memo->second.head(len - lead);
   }
 
+  /// The lower triangle of H += w2 F^T F. The columns of F are causal responses, zero above
+  /// the row where their column starts: a block of rows touches only the columns that have
+  /// started by its end, a prefix once the leading zeros are made non-decreasing. About a
+  /// sixth of the dense product's work (the last window of a stream builds it while the
+  /// controller waits).
+  static void add_causal_gram(const Eigen::MatrixXd& F, double w2, Eigen::MatrixXd& H) {
+    const long len = F.rows(), nf = F.cols();
+    std::vector<long> lead(static_cast<std::size_t>(nf));
+    for (long j = nf - 1, later = len; j >= 0; --j) {
+      long first = 0;
+      while (first < len && F(first, j) == 0.0) ++first;
+      later = std::min(later, first);  // a column's rows from the smallest lead on its right
+      lead[static_cast<std::size_t>(j)] = later;
+    }
+    constexpr long kBlockRows = 256;
+    for (long r0 = 0; r0 < len; r0 += kBlockRows) {
+      const long rows = std::min(kBlockRows, len - r0);
+      const long cols = std::lower_bound(lead.begin(), lead.end(), r0 + rows) - lead.begin();
+      if (cols == 0) continue;
+      H.topLeftCorner(cols, cols)
+          .selfadjointView<Eigen::Lower>()
+          .rankUpdate(F.block(r0, 0, rows, cols).transpose(), w2);
+    }
+  }
+
   CachedWindow build_window(long k0, long k1, long c0, long c1, long kc0, long next, long k0_next) {
     CachedWindow w;
     const long len = k1 - k0, nf = c1 - c0, nk = c0 - kc0, nx = g_.order();
@@ -506,11 +529,13 @@ class WindowSolver : public WindowEngine {
       for (long j = kc0; j < c0; ++j) response_into(sig.order, j, k0, k1, K.col(j - kc0));
       for (long j = kc0; j < next && !last; ++j)
         M.col(j - kc0) = column_state(sig.order, j, k0, k0_next);
-      if (sig.weight != 0) w.ne.H.noalias() += sig.weight * sig.weight * (F.transpose() * F);
+      if (sig.weight != 0) add_causal_gram(F, sig.weight * sig.weight, w.ne.H);
       w.filtered.push_back(std::move(F));
       w.known_response.push_back(std::move(K));
       w.advance_input.push_back(std::move(M));
     }
+    for (long j = 1; j < nf; ++j)  // add_causal_gram fills the lower triangle
+      for (long i = 0; i < j; ++i) w.ne.H(i, j) = w.ne.H(j, i);
     w.factor = std::make_unique<ScaledCholesky>(w.ne.H);
     if (powers_.rows() < len) {  // C A^i, i < len: the same for every window
       const long have = powers_.rows();

@@ -29,6 +29,13 @@ class ColumnSource {
   virtual int degree() const = 0;
   /// The first of the degree + 1 columns that may be non-zero at sample k.
   virtual long first_column(long k) const = 0;
+  /// sum of value(r, k, j) * p[j - first] over j in [first, last): one sample of the spline,
+  /// for emitting commands (a source with direct access to its tables overrides it).
+  virtual double combine(int r, long k, long first, long last, const double* p) const {
+    double u = 0;
+    for (long j = first; j < last; ++j) u += value(r, k, j) * p[j - first];
+    return u;
+  }
 };
 
 /// One signal the window solver filters: order r of the command through the plant.
