@@ -132,6 +132,10 @@ void validate_stream(const PlantModel& plant, const StreamSettings& s) {
 
 }  // namespace
 
+// The first windows of a stream have layouts no earlier window built; a few ahead suffice to
+// reach the layout that repeats for the rest of the stream.
+constexpr int kWindowsAhead = 4;
+
 struct StreamingCompensator::Impl {
   StreamSettings settings;
   LinearSystem plant;
@@ -255,10 +259,13 @@ bool StreamingCompensator::work_ahead(bool build) {
     s.fail();
     return false;
   }
-  // The first windows of a stream have layouts no earlier window built; a few ahead suffice
-  // to reach the layout that repeats for the rest of the stream.
-  constexpr int kWindowsAhead = 4;
   return ran || (build && s.engine->prebuild(kWindowsAhead));
+}
+
+bool StreamingCompensator::has_work_ahead(bool build) {
+  Impl& s = *impl_;
+  if (!s.engine || s.failed != SolverStatus::kOptimal) return false;
+  return s.engine->window_ready() || (build && s.engine->prebuild_pending(kWindowsAhead));
 }
 
 long StreamingCompensator::delay_samples() const {

@@ -13,6 +13,7 @@
 #include <limits>
 #include <map>
 #include <memory>
+#include <optional>
 #include <string>
 #include <tuple>
 #include <vector>
@@ -177,9 +178,13 @@ class WindowEngine {
   virtual bool run_until(long samples, WindowedResult& out) = 0;
   /// Runs one window whose samples have all arrived; false when there is none.
   virtual bool run_one_ready(WindowedResult& out, bool& ran) = 0;
+  /// Whether run_one_ready() would solve a window.
+  virtual bool window_ready() const = 0;
   /// Builds the matrices of one of the next `windows` windows that no window built yet (the
   /// first ones of a stream, cold); false when they are all built. Changes no result.
   virtual bool prebuild(int windows) = 0;
+  /// Whether prebuild(windows) would build one (cheap: it finds the window but builds nothing).
+  virtual bool prebuild_pending(int windows) = 0;
   virtual long final_samples() const = 0;
   virtual long received() const = 0;
   virtual double command(int order, long k) const = 0;
@@ -287,33 +292,27 @@ class WindowSolver : public WindowEngine {
   }
 
   bool run_one_ready(WindowedResult& out, bool& ran) override {
-    ran = committed_ < n_ && (k0_ + settings_.window_samples <= received_ || received_ >= end_);
+    ran = window_ready();
     return !ran || window(out);
   }
 
-  bool prebuild(int windows) override {
-    Plan plan{k0_, committed_};
-    for (int i = 0; i < windows && plan.committed < n_; ++i) {
-      plan = next_plan(plan.k0, plan.committed);
-      if (plan.k1 == end_) return false;  // the last window: built when it runs
-      Layout& layout = plan_layout_;
-      make_layout(layout, plan.k0, plan.k1, plan.committed, plan.c1, plan.kc0);
-      layout.last = false;
-      layout.commit = plan.next - plan.committed;
-      if (layout.cacheable ? cache_.count(layout) != 0 : prebuilt_.count(plan.k0) != 0) {
-        plan = {plan.k0_next, plan.next};
-        continue;
-      }
-      CachedWindow w = build_window(plan.k0, plan.k1, plan.committed, plan.c1, plan.kc0, plan.next,
-                                    plan.k0_next);
-      if (layout.cacheable)
-        cache_.emplace(layout, std::move(w));
-      else
-        prebuilt_.emplace(plan.k0, Prebuilt{plan, std::move(w)});
-      return true;
-    }
-    return false;
+  bool window_ready() const override {
+    return committed_ < n_ && (k0_ + settings_.window_samples <= received_ || received_ >= end_);
   }
+
+  bool prebuild(int windows) override {
+    const std::optional<Plan> plan = unbuilt_plan(windows);
+    if (!plan) return false;
+    CachedWindow w = build_window(plan->k0, plan->k1, plan->committed, plan->c1, plan->kc0,
+                                  plan->next, plan->k0_next);
+    if (plan_layout_.cacheable)
+      cache_.emplace(plan_layout_, std::move(w));
+    else
+      prebuilt_.emplace(plan->k0, Prebuilt{*plan, std::move(w)});
+    return true;
+  }
+
+  bool prebuild_pending(int windows) override { return unbuilt_plan(windows).has_value(); }
 
  private:
   /// Where a window starts and ends, its free, known and committed columns.
@@ -326,6 +325,23 @@ class WindowSolver : public WindowEngine {
     Plan plan;
     CachedWindow window;
   };
+
+  /// The first of the next `windows` windows that no window built yet (its layout left in
+  /// plan_layout_); none when they are all built or the last window comes first.
+  std::optional<Plan> unbuilt_plan(int windows) {
+    Plan plan{k0_, committed_};
+    for (int i = 0; i < windows && plan.committed < n_; ++i) {
+      plan = next_plan(plan.k0, plan.committed);
+      if (plan.k1 == end_) return std::nullopt;  // the last window: built when it runs
+      Layout& layout = plan_layout_;
+      make_layout(layout, plan.k0, plan.k1, plan.committed, plan.c1, plan.kc0);
+      layout.last = false;
+      layout.commit = plan.next - plan.committed;
+      if (layout.cacheable ? cache_.count(layout) == 0 : prebuilt_.count(plan.k0) == 0) return plan;
+      plan = {plan.k0_next, plan.next};
+    }
+    return std::nullopt;
+  }
 
   Plan next_plan(long k0, long committed) const {
     Plan p{k0, committed};

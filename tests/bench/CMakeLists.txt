@@ -45,3 +45,8 @@ endif()
 # Core cost of each segment of a DDS-sized stream (issue 5: segment latency p99 <= 2 ms).
 add_executable(quell_bench_stream_segments bench_stream_segments.cpp)
 quell_bench_reads_test_data(quell_bench_stream_segments)
+
+# How often the machine stalls a running thread (printed by dds_latency.sh beside its figures).
+find_package(Threads REQUIRED)
+add_executable(quell_bench_machine_stalls machine_stalls.cpp)
+target_link_libraries(quell_bench_machine_stalls PRIVATE Threads::Threads quell_warnings)

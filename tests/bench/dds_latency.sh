@@ -11,6 +11,9 @@
 # own cost per segment, in CPU time: quell_bench_stream_segments).
 # DDS_QOS=FILE runs both sides with that QoS file instead of the build's proto/quell_qos.xml
 # (to compare builds of different QoS files in the same minutes).
+# Before each run it also measures for 2 s how often the machine stalls a running thread
+# (quell_bench_machine_stalls): on a virtual machine those stalls, not the service, set the
+# p99 (README, "DDS latency").
 set -euo pipefail
 build="${1:?usage: dds_latency.sh BUILD_DIR [DOMAIN] [STREAMS] [REQUESTS] [RUNS]}"
 domain="${2:-90}"
@@ -47,6 +50,10 @@ service_part >/dev/null
 echo "## stream: seed butterfly, 10 kHz real time, 100-sample segments, $streams stream(s)"
 for run in $(seq "$runs"); do
   echo "run $run, $(nproc) cores, load average $(cut -d' ' -f1-3 /proc/loadavg)"
+  if [[ -x "$build/tests/bench/quell_bench_machine_stalls" ]]; then
+    echo "  machine stalls just before:"
+    "$build/tests/bench/quell_bench_machine_stalls" 2
+  fi
   "$build/bin/quell-controller" --dds-domain "$domain" "${qos[@]}" --streams "$streams" \
     --stream-id "bench-$run" --stats-json "$work/stats.json" | grep -v "^stream "
   service_part

@@ -105,6 +105,8 @@ TEST(Streaming, LimitsHold) {
 
 /// The command of a stream pushed in 100-sample segments, with work_ahead() run until it has
 /// nothing left after every push when `ahead`; `steps` counts the steps that did something.
+/// Before each step, has_work_ahead() must say whether the step will do something (the
+/// service wakes a thread for the work ahead only then).
 std::vector<double> stream_ahead(const PlantModel& plant, const StreamSettings& s,
                                  const Eigen::VectorXd& x, bool ahead, long& steps) {
   StreamingCompensator c(plant, s);
@@ -113,7 +115,11 @@ std::vector<double> stream_ahead(const PlantModel& plant, const StreamSettings& 
     const long n = std::min<long>(100, x.size() - k);
     EXPECT_EQ(c.push(std::span<const double>(x.data() + k, n), command), SolverStatus::kOptimal)
         << c.message();
-    for (int i = 0; ahead && c.work_ahead(); ++i) {
+    for (int i = 0; ahead; ++i) {
+      const bool predicted = c.has_work_ahead();
+      const bool did = c.work_ahead();
+      EXPECT_EQ(predicted, did) << "has_work_ahead() before the step after sample " << k + n;
+      if (!did) break;
       ++steps;
       if (i > 100) {
         ADD_FAILURE() << "work_ahead() never runs out of work";

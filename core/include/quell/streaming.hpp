@@ -48,6 +48,8 @@ class StreamingCompensator {
   /// left to do. Never changes the command; a window that fails is reported by the next
   /// push() or finish().
   bool work_ahead(bool build = true);
+  /// Whether work_ahead(build) would do anything now (cheap: it builds and solves nothing).
+  bool has_work_ahead(bool build = true);
 
   long delay_samples() const;
   long received_samples() const;

@@ -108,7 +108,7 @@ void StreamRouter::replied(const std::shared_ptr<StreamSession>& session,
                            const std::shared_ptr<StrandPool::Strand>& strand,
                            const CommandSegment& reply) {
   if (!session->ended()) {
-    pool_.want_idle(strand);
+    if (session->wants_work_ahead()) pool_.want_idle(strand);
     return;
   }
   {

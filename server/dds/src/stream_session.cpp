@@ -220,6 +220,13 @@ bool StreamSession::work_ahead() {
   return false;
 }
 
+bool StreamSession::wants_work_ahead() {
+  if (ended_) return false;
+  for (StreamingCompensator& axis : axes_)
+    if (axis.has_work_ahead(build_ahead_)) return true;
+  return false;
+}
+
 CommandSegment StreamSession::close(const std::string& why) {
   ended_ = true;
   CommandSegment reply;

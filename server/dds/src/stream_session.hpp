@@ -24,6 +24,9 @@ class StreamSession {
   /// One step of the work the next segments would do (see StreamingCompensator::work_ahead),
   /// one axis at a time; false when there is none. Between segments, on the same thread.
   bool work_ahead();
+  /// Whether work_ahead() would do anything now; most gaps between segments have nothing to
+  /// do, and a thread woken for nothing competes with the reply's delivery for the cores.
+  bool wants_work_ahead();
 
   /// Finished, failed or closed: the session can be dropped.
   bool ended() const { return ended_; }
