@@ -329,6 +329,11 @@ class WindowSolver : public WindowEngine {
   /// The first of the next `windows` windows that no window built yet (its layout left in
   /// plan_layout_); none when they are all built or the last window comes first.
   std::optional<Plan> unbuilt_plan(int windows) {
+    // Asked between every two segments of a stream, and after the first windows the answer is
+    // none for good at a given position: builds only add layouts, so a position (everything
+    // next_plan reads) that had none has none until it moves.
+    const std::array<long, 6> at{k0_, committed_, n_, end_, p_base_, windows};
+    if (at == none_unbuilt_at_) return std::nullopt;
     Plan plan{k0_, committed_};
     for (int i = 0; i < windows && plan.committed < n_; ++i) {
       plan = next_plan(plan.k0, plan.committed);
@@ -340,6 +345,7 @@ class WindowSolver : public WindowEngine {
       if (layout.cacheable ? cache_.count(layout) == 0 : prebuilt_.count(plan.k0) == 0) return plan;
       plan = {plan.k0_next, plan.next};
     }
+    none_unbuilt_at_ = at;
     return std::nullopt;
   }
 
@@ -708,6 +714,7 @@ class WindowSolver : public WindowEngine {
     long sample;  // absolute
   };
   Layout layout_, plan_layout_;
+  std::array<long, 6> none_unbuilt_at_{-1, -1, -1, -1, -1, -1};  ///< see unbuilt_plan()
   std::vector<Eigen::VectorXd> offsets_, limit_offsets_;
   Eigen::VectorXd b_, bs_, residual_, pf_, state_next_;
   WindowLimits oracle_;
