@@ -32,7 +32,8 @@ class UniformColumns : public ColumnSource {
     return i >= 0 && i < static_cast<long>(t.size()) ? t[i] : 0.0;
   }
   /// The interior columns share column m's table: sum_j t[k - start(j)] p_j with direct
-  /// indexing (a third of a stream's cost per emitted sample went to value() calls).
+  /// indexing (the value() calls were a third of a stream's end flush: 1.45 M of 4.4 M
+  /// instructions on the seed stream, 0.67 M now).
   double combine(int r, long k, long first, long last, const double* p) const override {
     double u = 0;
     long j = first;

@@ -516,9 +516,9 @@ class WindowSolver : public WindowEngine {
 
   /// The lower triangle of H += w2 F^T F. The columns of F are causal responses, zero above
   /// the row where their column starts: a block of rows touches only the columns that have
-  /// started by its end, a prefix once the leading zeros are made non-decreasing. About a
-  /// sixth of the dense product's work (the last window of a stream builds it while the
-  /// controller waits).
+  /// started by its end, a prefix once the leading zeros are made non-decreasing. On a
+  /// stream's last window (built while the controller waits) 0.71 M instructions against the
+  /// dense product's 1.7 M (callgrind, seed stream).
   static void add_causal_gram(const Eigen::MatrixXd& F, double w2, Eigen::MatrixXd& H) {
     const long len = F.rows(), nf = F.cols();
     std::vector<long> lead(static_cast<std::size_t>(nf));
