@@ -9,6 +9,7 @@
 #include <pthread.h>
 #include <sched.h>
 
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <cstdio>
@@ -56,7 +57,8 @@ Stalls measure(int cpu, double seconds) {
 
 int main(int argc, char** argv) {
   const double seconds = argc > 1 ? std::stod(argv[1]) : 3.0;
-  const int cpus = static_cast<int>(std::thread::hardware_concurrency());
+  // hardware_concurrency() may say 0 (unknown): then measure one CPU rather than none.
+  const int cpus = std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
   std::vector<Stalls> results(static_cast<std::size_t>(cpus));
   std::vector<std::thread> threads;
   for (int c = 0; c < cpus; ++c)
