@@ -11,6 +11,7 @@
 #include <Eigen/Dense>
 
 #include "quell/bspline.hpp"
+#include "quell/learning.hpp"
 #include "quell/plant.hpp"
 
 namespace quell {
@@ -44,6 +45,9 @@ struct AxisJob {
   std::string name;
   Eigen::VectorXd desired;  ///< x_d(0..E), position units
   PlantModel plant;
+  /// Iterative learning from a measured run of an earlier command of the same job (C2
+  /// "learn_from"); full look-ahead only. The target becomes N~ p_k + L e_k (see LearningStep).
+  std::optional<LearningStep> learning;
 };
 
 struct CompensationJob {
@@ -97,6 +101,7 @@ struct AxisResult {
   /// One per name in CompensationJob::compare, in its order: the baseline's command on the
   /// desired with the settle hold, through the same discretized plant.
   std::vector<std::pair<std::string, BaselineMetrics>> baselines;
+  std::optional<LearningReport> learning;  ///< set when the axis had a LearningStep
 };
 
 struct ContourMetrics {
