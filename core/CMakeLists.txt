@@ -13,6 +13,8 @@ add_library(quell_core
   src/streaming.cpp
   src/metrics.cpp
   src/compensate.cpp
+  src/learning_signals.cpp
+  src/learning_refine.cpp
   src/compare.cpp
   src/shapers.cpp
   src/zpetc.cpp)

@@ -1,4 +1,5 @@
 // Job validation and the full look-ahead FBS solve of each axis (Eq. 8-13 without limits).
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -18,6 +19,8 @@ namespace quell {
 namespace {
 
 constexpr int kMaxTrackedDerivative = 3;
+/// lambda of a LearningStep that does not give one: conditioning only.
+constexpr double kDefaultLearningRegularization = 1e-6;
 
 int settle_samples(const CompensationJob& job) {
   return static_cast<int>(std::llround(job.settle_s / job.sample_time_s));
@@ -105,6 +108,50 @@ SolverStatus to_solver_status(QpStatus s) {
   return SolverStatus::kIllConditioned;
 }
 
+/// The normal equations of the axis; with a LearningStep, those of
+/// ||N~ (p - p_k) - L e_k||^2 + lambda s ||p - p_k||^2 (deviation form, p_k' = p_k - u0): the
+/// position target N~ p_k' + L e_k is linear in L, so L is chosen after the projection of e_k
+/// is known, without a second Gramian.
+NormalEquations learning_normal_equations(const LinearSystem& plant, const SampledBasis& basis,
+                                          std::vector<TrackingTerm> terms, const AxisJob& axis,
+                                          double u0, int fixed_rows, AxisSolve& out) {
+  if (!axis.learning) return build_normal_equations(plant, terms);
+  const LearningStep& step = *axis.learning;
+  const Eigen::VectorXd pk = step.previous_control_points.array() - u0;
+  terms.front().target = simulate(plant, basis.N(0) * pk);  // N~ p_k': the model's last output
+  NormalEquations ne = build_normal_equations(plant, terms);
+  const Eigen::VectorXd b_e = filtered_transpose_times(plant, basis.N(0), step.tracking_error);
+  // ||P e_k||^2 = b_e^T H^-1 b_e: the part of the measured error the spline can act on.
+  const ScaledCholesky factor(ne.H);
+  double projected = 0;
+  if (factor.ok) {
+    const Eigen::VectorXd scaled = factor.d.cwiseProduct(b_e);
+    projected = std::max(0.0, scaled.dot(factor.llt.solve(scaled)));
+  }
+  LearningReport report;
+  report.noise_rms = step.noise_rms;
+  report.error_rms = rms(step.tracking_error);
+  const double samples = static_cast<double>(step.tracking_error.size());
+  report.projected_rms = std::sqrt(projected / samples);
+  if (step.gain) {
+    report.gain = *step.gain;
+  } else {
+    // Positive-part James-Stein shrinkage: noise of RMS sigma puts about dof sigma^2 into
+    // ||P e||^2; a step must carry twice that to be taken, and is shrunk towards 0 as it
+    // nears it, so that a converged series settles instead of walking with the noise.
+    const double dof = static_cast<double>(basis.N(0).cols - fixed_rows);
+    const double noise = 2.0 * dof * step.noise_rms * step.noise_rms;
+    report.gain = projected > 0 ? std::clamp(1.0 - noise / projected, 0.0, 1.0) : 0.0;
+  }
+  report.regularization = step.regularization.value_or(kDefaultLearningRegularization);
+  ne.b += report.gain * b_e;
+  const double s = ne.H.diagonal().mean();
+  ne.H.diagonal().array() += report.regularization * s;
+  ne.b += report.regularization * s * pk;
+  out.result.learning = report;
+  return ne;
+}
+
 AxisSolve solve_axis(const CompensationJob& job, const AxisJob& axis, const Spline& spline,
                      const SampledBasis& basis, const LinearSystem& plant,
                      const std::function<bool(double)>& progress) {
@@ -165,7 +212,7 @@ AxisSolve solve_axis(const CompensationJob& job, const AxisJob& axis, const Spli
     }
     p = wr.p;
   } else if (!job.limits.any()) {
-    const NormalEquations ne = build_normal_equations(plant, terms);
+    const NormalEquations ne = learning_normal_equations(plant, basis, terms, axis, u0, c, out);
     const LeastSquaresSolution sol = solve_equality_constrained(ne, eq);
     out.rcond = sol.rcond;
     if (!sol.ok) {
@@ -193,7 +240,7 @@ AxisSolve solve_axis(const CompensationJob& job, const AxisJob& axis, const Spli
         return out;
       }
     }
-    const NormalEquations ne = build_normal_equations(plant, terms);
+    const NormalEquations ne = learning_normal_equations(plant, basis, terms, axis, u0, c, out);
     KinematicLimitConstraints limits(basis, plant, job.limits, ts);
     const QpResult qp = solve_qp(ne, eq, limits);
     out.iterations = qp.iterations;
@@ -211,6 +258,10 @@ AxisSolve solve_axis(const CompensationJob& job, const AxisJob& axis, const Spli
     p = qp.p;
   }
   out.status = SolverStatus::kOptimal;
+  if (r.learning) {  // what the step changed in the model's prediction
+    const Eigen::VectorXd pk = axis.learning->previous_control_points.array() - u0;
+    r.learning->step_rms = rms(simulate(plant, basis.N(0) * (p - pk)));
+  }
   r.control_points = p.array() + u0;
   r.command = basis.N(0) * r.control_points;
   // In place where possible: every temporary of E samples is fresh memory (0.8 MB at 10^5
@@ -269,6 +320,28 @@ ContourMetrics contour_metrics(const std::vector<AxisResult>& axes) {
       contour_errors_batch(path, {&compensated, &uncompensated});
   const Eigen::VectorXd &e = errors[0], &eu = errors[1];
   return {rms(e), max_abs(e), rms(eu), max_abs(eu)};
+}
+
+void validate_learning(const LearningStep& step, const CompensationJob& job, const Spline& spline,
+                       const std::string& at) {
+  if (job.lookahead.mode != LookaheadMode::kFull)
+    throw InvalidInput("lookahead.mode", "iterative learning needs full look-ahead");
+  const auto finite = [&](const Eigen::VectorXd& v, const std::string& field, Eigen::Index size) {
+    if (v.size() != size)
+      throw InvalidInput(at + "." + field, "has " + std::to_string(v.size()) +
+                                               " values but the job needs " + std::to_string(size));
+    for (Eigen::Index k = 0; k < v.size(); ++k)
+      if (!std::isfinite(v(k)))
+        throw InvalidInput(indexed(at + "." + field, k), "must be a finite number");
+  };
+  finite(step.previous_control_points, "previous_control_points", spline.control_points());
+  finite(step.tracking_error, "tracking_error", total_samples(job));
+  if (step.gain && !(std::isfinite(*step.gain) && *step.gain > 0 && *step.gain <= 1))
+    throw InvalidInput(at + ".gain", "must be a number in (0, 1]");
+  if (step.regularization && !(std::isfinite(*step.regularization) && *step.regularization >= 0))
+    throw InvalidInput(at + ".regularization", "must be a finite number >= 0");
+  if (!(std::isfinite(step.noise_rms) && step.noise_rms >= 0))
+    throw InvalidInput(at + ".noise_rms", "must be a finite number >= 0");
 }
 
 }  // namespace
@@ -356,6 +429,9 @@ void validate(const CompensationJob& job) {
       }
     }
   }
+  for (std::size_t i = 0; i < job.axes.size(); ++i)
+    if (job.axes[i].learning)
+      validate_learning(*job.axes[i].learning, job, spline, indexed("axes", i) + ".learning");
   if (job.lookahead.mode == LookaheadMode::kLimited) {
     // A window must hold at least one whole column support, or no coefficient can be settled.
     long widest = 0;

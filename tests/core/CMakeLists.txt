@@ -13,7 +13,8 @@ add_executable(quell_core_tests
   baselines_test.cpp
   compare_test.cpp
   window_limits_test.cpp
-  limits_test.cpp)
+  limits_test.cpp
+  learning_test.cpp)
 target_link_libraries(quell_core_tests PRIVATE quell::core nlohmann_json::nlohmann_json GTest::gtest_main
                                                quell_warnings)
 # ../../core/src: white-box tests of internal pieces (window_limits_test.cpp).

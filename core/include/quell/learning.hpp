@@ -42,6 +42,10 @@ struct RefineOptions {
   /// Known delay (measured(k + D) belongs to command sample k); estimated when empty.
   std::optional<long> delay_samples;
   long max_delay_samples = 200;  ///< search range when the delay is estimated
+  /// Also fit the modes' free response from an unknown state at the record's first sample
+  /// (two linear parameters per mode): for records that start mid-motion (a window of a
+  /// stream). False: the axis rests in equilibrium with command(0) when the record starts.
+  bool estimate_initial_state = false;
 };
 
 /// Prediction error of a model on a measured run (same quantity as the measurement).
@@ -52,9 +56,12 @@ struct PredictionError {
 };
 
 struct ModelRefinement {
-  ModalModel model;  ///< refined (modes in the warm start's order); the warm start if not better
-  DelayEstimate delay;
-  bool delay_estimated = false;
+  ModalModel model;     ///< refined (modes in the warm start's order); the warm start if not better
+  DelayEstimate delay;  ///< used to align the data
+  bool delay_estimated = false;  ///< not given: estimated (then see message)
+  /// The cross-correlation's delay before the fit checked it: a model error looks like a delay
+  /// to it, so `delay` keeps it only when the model fits the data clearly better with it.
+  long correlated_delay_samples = 0;
   PredictionError before;  ///< of the warm-start model
   PredictionError after;   ///< of `model`
   int iterations = 0;
@@ -71,6 +78,12 @@ struct ModelRefinement {
 /// compensate(): the axis rests at command(0) when the run starts. Throws InvalidInput naming
 /// the field ("command", "measured[17]", "delay_samples", "model.modes") for mismatched
 /// lengths, non-finite samples, a delay that leaves too few samples, or an empty model.
+/// Limit of one run: a modal model absorbs a measurement latency of a few ms almost exactly
+/// (0.01 um residual on the seed's 1 s motion), so latency and dynamics cannot be told apart
+/// from the data; an estimated delay is kept only where the fit needs it (noise-free data, or a
+/// model already close). Give `delay_samples` when the latency is known.
+/// The refined model replaces the start only when it predicts the run better than noise
+/// alone would explain (`message` says when it was kept).
 ModelRefinement refine_modal_model(const ModalModel& start, const Eigen::VectorXd& command,
                                    const Eigen::VectorXd& measured, double sample_time_s,
                                    const RefineOptions& options = {});
@@ -83,8 +96,8 @@ Eigen::VectorXd predict_measurement(const PlantModel& plant, const Eigen::Vector
 /// measured(k + delay) for k = 0 .. size - 1 - delay; the last `delay` samples (not yet
 /// measured when the record ended) are taken from `predicted` (the model's prediction from the
 /// executed command). Used to form the tracking error x_d - aligned for learning.
-Eigen::VectorXd align_measurement(const Eigen::VectorXd& measured,
-                                  const Eigen::VectorXd& predicted, long delay);
+Eigen::VectorXd align_measurement(const Eigen::VectorXd& measured, const Eigen::VectorXd& predicted,
+                                  long delay);
 
 /// Iterative learning step of one axis, added to an AxisJob (quell/job.hpp). The next control
 /// points minimize ||N~ (p - p_k) - L e_k||^2 + lambda s ||p - p_k||^2 under the job's initial
@@ -94,7 +107,7 @@ struct LearningStep {
   Eigen::VectorXd previous_control_points;  ///< p_k, absolute (as in the C3 result)
   Eigen::VectorXd tracking_error;  ///< e_k = x_d - aligned measured output, with settle hold
   /// L in (0, 1]; empty: chosen from the noise (see `noise_rms`) so that a step made mostly of
-  /// measurement noise is shrunk towards 0 (L = max(0, 1 - dof sigma^2 / ||P e_k||^2), P the
+  /// measurement noise is shrunk towards 0 (L = max(0, 1 - 2 dof sigma^2 / ||P e_k||^2), P the
   /// projection onto the filtered basis, dof its free coefficients).
   std::optional<double> gain;
   /// lambda >= 0, relative to s; empty: 1e-6 (conditioning only: with the refined model the
@@ -105,12 +118,12 @@ struct LearningStep {
 
 /// What compensate() chose and saw for a LearningStep (C3 axes[i].learning).
 struct LearningReport {
-  double gain = 0;             ///< L used
-  double regularization = 0;   ///< lambda used (relative)
-  double noise_rms = 0;        ///< sigma used
-  double error_rms = 0;        ///< RMS of e_k
-  double step_rms = 0;         ///< RMS of the predicted output change N~ (p_{k+1} - p_k)
-  double projected_rms = 0;    ///< RMS of P e_k: the part of e_k the spline can correct
+  double gain = 0;            ///< L used
+  double regularization = 0;  ///< lambda used (relative)
+  double noise_rms = 0;       ///< sigma used
+  double error_rms = 0;       ///< RMS of e_k
+  double step_rms = 0;        ///< RMS of the predicted output change N~ (p_{k+1} - p_k)
+  double projected_rms = 0;   ///< RMS of P e_k: the part of e_k the spline can correct
 };
 
 }  // namespace quell
