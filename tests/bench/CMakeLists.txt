@@ -50,3 +50,8 @@ quell_bench_reads_test_data(quell_bench_stream_segments)
 find_package(Threads REQUIRED)
 add_executable(quell_bench_machine_stalls machine_stalls.cpp)
 target_link_libraries(quell_bench_machine_stalls PRIVATE Threads::Threads quell_warnings)
+
+# Learning from a measured run (issue 16): model update and learning series on the four
+# model-error corners; Markdown table on stdout (tests/bench/README.md).
+add_executable(quell_bench_learning learning_table.cpp)
+quell_bench_reads_test_data(quell_bench_learning)

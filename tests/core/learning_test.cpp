@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "learning_series.hpp"
 #include "quell/error.hpp"
 #include "quell/filter.hpp"
 #include "quell/job.hpp"
@@ -19,6 +20,9 @@
 
 namespace quell {
 namespace {
+
+using testing::run_on_machine;
+using testing::true_error;
 
 const nlohmann::json& learning_reference() {
   static const nlohmann::json ref =
@@ -31,23 +35,6 @@ CompensationJob seed_job_with_patent_limits() {
   job.limits.command.velocity() = 100.0;
   job.limits.command.acceleration() = 8000.0;
   return job;
-}
-
-/// The "machine": the true plant run from rest at command(0), plus white noise.
-Eigen::VectorXd run_on_machine(const ModalModel& truth, const Eigen::VectorXd& command, double ts,
-                               double noise, std::mt19937_64& rng) {
-  Eigen::VectorXd y = predict_measurement(truth, command, ts, MeasuredQuantity::kPosition);
-  std::normal_distribution<double> n(0.0, 1.0);
-  if (noise > 0)
-    for (Eigen::Index k = 0; k < y.size(); ++k) y(k) += noise * n(rng);
-  return y;
-}
-
-/// RMS of x_d - y_true for a command (noise-free: what the part really looks like).
-double true_error(const ModalModel& truth, const AxisResult& axis, double ts) {
-  const Eigen::VectorXd y =
-      predict_measurement(truth, axis.command, ts, MeasuredQuantity::kPosition);
-  return rms(axis.desired - y);
 }
 
 void expect_within_limits(const CompensationResult& r, const Limits& limits) {
@@ -127,58 +114,35 @@ TEST_P(LearningCorner, ModelUpdateAfterOneRunIsWithinOneAndAHalfOfTrueModel) {
 // the error is within 1.2x of true-plant FBS without noise and 1.5x with 1 um noise.
 TEST_P(LearningCorner, IterativeLearningConvergesMonotonically) {
   const CompensationJob job = seed_job_with_patent_limits();
-  std::mt19937_64 rng(99 + GetParam().index);
-  CompensationJob current = job;
-  CompensationResult run = compensate(current);
-  ASSERT_TRUE(run.succeeded()) << run.solver.message;
-  const std::size_t axes = job.axes.size();
-  std::vector<std::vector<double>> errors(axes);
-  for (std::size_t a = 0; a < axes; ++a)
-    errors[a].push_back(true_error(truth(a), run.axes[a], job.sample_time_s));
-  std::vector<std::string> model_note(axes);
-  for (int iteration = 1; iteration <= 5; ++iteration) {
-    CompensationJob next = current;
-    for (std::size_t a = 0; a < axes; ++a) {
-      const Eigen::VectorXd& command = run.axes[a].command;
-      const Eigen::VectorXd measured =
-          run_on_machine(truth(a), command, job.sample_time_s, GetParam().noise, rng);
-      const ModelRefinement m = refine_modal_model(std::get<ModalModel>(current.axes[a].plant),
-                                                   command, measured, job.sample_time_s);
-      const Eigen::VectorXd predicted =
-          predict_measurement(m.model, command, job.sample_time_s, MeasuredQuantity::kPosition);
-      LearningStep step;
-      step.previous_control_points = run.axes[a].control_points;
-      step.tracking_error =
-          run.axes[a].desired - align_measurement(measured, predicted, m.delay.samples);
-      step.noise_rms = m.after.rms;
-      next.axes[a].plant = m.model;
-      next.axes[a].learning = step;
-      model_note[a] = m.message.empty() ? "refined" : m.message;
-    }
-    run = compensate(next);
-    ASSERT_TRUE(run.succeeded()) << "iteration " << iteration << ": " << run.solver.message;
-    expect_within_limits(run, next.limits);
-    for (std::size_t a = 0; a < axes; ++a) {
-      ASSERT_TRUE(run.axes[a].learning.has_value());
-      const double e = true_error(truth(a), run.axes[a], job.sample_time_s);
+  const std::vector<ModalModel> truths{truth(0), truth(1)};
+  const std::vector<testing::SeriesRun> series =
+      testing::learning_series(job, truths, GetParam().noise, 99 + GetParam().index, 5);
+  ASSERT_EQ(series.size(), 6u);
+  for (std::size_t k = 1; k < series.size(); ++k) {
+    ASSERT_TRUE(series[k].result.succeeded())
+        << "run " << k << ": " << series[k].result.solver.message;
+    expect_within_limits(series[k].result, job.limits);
+    for (std::size_t a = 0; a < job.axes.size(); ++a) {
+      ASSERT_TRUE(series[k].result.axes[a].learning.has_value());
       // Not worse, at a resolution of 0.2 %: noise-free runs decrease or repeat to rounding;
       // with 1 um noise a converged series wanders by up to 0.1 % (a step made for the
       // model's fixed point, which is not quite the truth's), while the RMS that one run can
       // measure has a spread of about 0.6 % from the noise alone.
-      EXPECT_LE(e, errors[a].back() * (1 + 2e-3))
-          << job.axes[a].name << ": run " << iteration << " is worse than run " << iteration - 1
-          << " (gain " << run.axes[a].learning->gain << ", model: " << model_note[a] << ")";
-      errors[a].push_back(e);
+      EXPECT_LE(series[k].true_rms[a], series[k - 1].true_rms[a] * (1 + 2e-3))
+          << job.axes[a].name << ": run " << k << " is worse than run " << k - 1 << " (gain "
+          << series[k].result.axes[a].learning->gain << ", model: " << series[k].model_note[a]
+          << ")";
     }
-    current = next;
   }
-  for (std::size_t a = 0; a < axes; ++a) {
-    std::string series;
-    for (double e : errors[a]) series += std::to_string(e * 1e3) + " ";
-    RecordProperty(job.axes[a].name + "_series_um", series);
+  for (std::size_t a = 0; a < job.axes.size(); ++a) {
+    std::string text;
+    for (const testing::SeriesRun& run : series)
+      text += std::to_string(run.true_rms[a] * 1e3) + " ";
+    RecordProperty(job.axes[a].name + "_series_um", text);
     const double bound = (GetParam().noise > 0 ? 1.5 : 1.2) * true_fbs(a);
-    EXPECT_LE(errors[a].back(), bound) << job.axes[a].name << ": series (um) " << series
-                                       << "; true-plant FBS " << true_fbs(a) * 1e3 << " um";
+    EXPECT_LE(series.back().true_rms[a], bound)
+        << job.axes[a].name << ": series (um) " << text << "; true-plant FBS " << true_fbs(a) * 1e3
+        << " um";
   }
 }
 
