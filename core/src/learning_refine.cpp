@@ -40,7 +40,8 @@ Eigen::VectorXd second_difference(const Eigen::VectorXd& x, double ts) {
 /// The columns of one mode: its forced responses [q, q'] to v of 1 / (s^2 + 2 zeta w s + w^2)
 /// (ZOH-exact, from rest), and with free_response the first state's free motion from the unit
 /// initial states e1, e2 (which span every output of the mode's unforced motion).
-void mode_columns(const Record& r, double w, double zeta, Eigen::Ref<Eigen::MatrixXd> cols) {
+void mode_columns(const Record& r, double w, double zeta, Eigen::MatrixXd& raw,
+                  Eigen::Ref<Eigen::MatrixXd> cols) {
   Eigen::Matrix3d M = Eigen::Matrix3d::Zero();
   M(0, 1) = 1;
   M(1, 0) = -w * w;
@@ -50,7 +51,7 @@ void mode_columns(const Record& r, double w, double zeta, Eigen::Ref<Eigen::Matr
   const Eigen::Matrix2d A = Phi.topLeftCorner<2, 2>();
   const Eigen::Vector2d B = Phi.topRightCorner<2, 1>();
   const Eigen::Index L = r.v.size();
-  Eigen::MatrixXd raw(L, r.free_response ? 4 : 2);
+  raw.resize(L, r.free_response ? 4 : 2);
   Eigen::Vector2d s = Eigen::Vector2d::Zero();
   for (Eigen::Index k = 0; k < L; ++k) {
     raw(k, 0) = s(0);
@@ -83,22 +84,26 @@ class VariableProjection {
 
   int columns_per_mode() const { return r_.free_response ? 4 : 2; }
 
+  /// Not thread-safe: the workspaces below are reused from call to call (each one is larger
+  /// than malloc's mmap threshold, and fresh pages on every trial cost more than the fit).
   Fit solve(const Eigen::VectorXd& theta) const {
     const int modes = static_cast<int>(theta.size() / 2);
     const int per = columns_per_mode();
     const Eigen::Index K = modes * per;
-    Eigen::MatrixXd Phi(fitted_rows(r_), K);
+    Eigen::MatrixXd& Phi = phi_;
+    Phi.resize(fitted_rows(r_), K);
     for (int i = 0; i < modes; ++i)
-      mode_columns(r_, std::exp(theta(2 * i)), std::exp(theta(2 * i + 1)),
+      mode_columns(r_, std::exp(theta(2 * i)), std::exp(theta(2 * i + 1)), raw_,
                    Phi.middleCols(i * per, per));
     // Unit-norm columns: alpha and beta columns differ by about w, free ones by more.
     Eigen::VectorXd scale(K);
     for (Eigen::Index c = 0; c < K; ++c) {
       const double n = Phi.col(c).norm();
       scale(c) = n > 0 ? 1.0 / n : 1.0;
+      Phi.col(c) *= scale(c);
     }
-    Phi = Phi * scale.asDiagonal();
     Eigen::VectorXd xs(K);
+    Fit f;
     if (!dc_gain_) {
       xs = lstsq(Phi, r_.y);
     } else {
@@ -114,11 +119,12 @@ class VariableProjection {
       const Eigen::HouseholderQR<Eigen::MatrixXd> qr(c);
       const Eigen::MatrixXd Q = qr.householderQ() * Eigen::MatrixXd::Identity(K, K);
       const Eigen::MatrixXd Z = Q.rightCols(K - 1);
-      const Eigen::VectorXd t = lstsq(Phi * Z, r_.y - Phi * xp);
-      xs = xp + Z * t;
+      phiz_.noalias() = Phi * Z;
+      f.residual.noalias() = r_.y - Phi * xp;
+      xs = xp + Z * lstsq(phiz_, f.residual);
     }
-    Fit f;
-    f.residual = r_.y - Phi * xs;
+    f.residual = r_.y;
+    f.residual.noalias() -= Phi * xs;
     f.x = scale.cwiseProduct(xs);
     f.cost = f.residual.squaredNorm();
     return f;
@@ -129,12 +135,14 @@ class VariableProjection {
  private:
   /// Minimum-norm least squares: closely spaced modes (42.53 and 42.60 Hz on the seed's X)
   /// make columns nearly parallel; their residues may then trade off, the fit may not.
-  static Eigen::VectorXd lstsq(const Eigen::MatrixXd& A, const Eigen::VectorXd& b) {
-    Eigen::CompleteOrthogonalDecomposition<Eigen::MatrixXd> cod(A);
-    cod.setThreshold(1e-12);
-    return cod.solve(b);
+  Eigen::VectorXd lstsq(const Eigen::MatrixXd& A, const Eigen::VectorXd& b) const {
+    cod_.setThreshold(1e-12);
+    cod_.compute(A);
+    return cod_.solve(b);
   }
 
+  mutable Eigen::MatrixXd phi_, raw_, phiz_;
+  mutable Eigen::CompleteOrthogonalDecomposition<Eigen::MatrixXd> cod_;
   Record r_;
   std::optional<double> dc_gain_;
 };
@@ -198,7 +206,7 @@ LmResult levenberg_marquardt(const VariableProjection& vp, Eigen::VectorXd theta
         out.fit = f;
         mu = std::max(mu / 3, 1e-12);
         accepted = true;
-        if (gain < 1e-12 || moved < 1e-10) out.converged = true;
+        if (gain < 1e-9 || moved < 1e-8) out.converged = true;
       } else {
         mu *= 4;
       }
