@@ -241,6 +241,16 @@ bool significantly_better(double fitted, double other, double samples, Eigen::In
   return drop > 3.0 * static_cast<double>(parameters) * fitted + 1e-300;
 }
 
+/// White noise of RMS sigma has second differences of RMS sqrt(6) sigma; what a model misses
+/// on a sampled motion is smooth and has almost none (a 0.2 % gain error of a 1 s motion:
+/// 1e-8 of it). So this estimates the measurement noise alone.
+double noise_of(const Eigen::VectorXd& residual) {
+  const Eigen::Index n = residual.size() - 2;
+  if (n < 1) return 0;
+  const Eigen::VectorXd d2 = residual.tail(n) - 2 * residual.segment(1, n) + residual.head(n);
+  return std::sqrt(d2.squaredNorm() / (6.0 * static_cast<double>(n)));
+}
+
 PredictionError prediction_error(const Eigen::VectorXd& residual, const Eigen::VectorXd& y) {
   PredictionError e;
   const double n = static_cast<double>(residual.size());
@@ -345,16 +355,23 @@ ModelRefinement refine_modal_model(const ModalModel& start, const Eigen::VectorX
   // when the data demand it: when the fit without delay is clearly worse.
   out.correlated_delay_samples = delay;
   if (out.delay_estimated && delay != 0) {
+    // The fits at the correlation's delay and at none decide; where they differ by less than
+    // fitting noise explains, the choice is a guess and the message says so.
     const DelayFit& with_delay = fits.at(delay);
     const DelayFit& without = fit_at(0, theta0);
-    if (!significantly_better(with_delay.mse, without.mse,
-                              static_cast<double>(with_delay.lm.fit.residual.size()),
-                              with_delay.lm.fit.x.size() + with_delay.lm.theta.size())) {
-      out.message = "the correlation suggested a delay of " + std::to_string(delay) +
-                    " samples, but the model fits as well without one (a model error can look "
-                    "like a delay); used 0 - give delay_samples if the latency is known";
-      delay = 0;
-    }
+    const double samples = static_cast<double>(with_delay.lm.fit.residual.size());
+    const Eigen::Index parameters = with_delay.lm.fit.x.size() + with_delay.lm.theta.size();
+    const bool clear = significantly_better(with_delay.mse, without.mse, samples, parameters) ||
+                       significantly_better(without.mse, with_delay.mse, samples, parameters);
+    const long suggested = delay;
+    if (!(with_delay.mse < without.mse)) delay = 0;
+    if (!clear)
+      out.message = "the correlation suggested a delay of " + std::to_string(suggested) +
+                    " samples; the model fits the run about as well with " +
+                    std::to_string(suggested) +
+                    " as with 0 (a model error can look like a "
+                    "delay, and a model can absorb one), used " +
+                    std::to_string(delay) + " - give delay_samples if the latency is known";
   }
   const DelayFit& chosen = fits.at(delay);
   const LmResult& lm = chosen.lm;
@@ -365,6 +382,7 @@ ModelRefinement refine_modal_model(const ModalModel& start, const Eigen::VectorX
   out.samples_used = static_cast<long>(lm.fit.residual.size());
   out.before = before_at(delay);
   out.after = prediction_error(lm.fit.residual, vp.record().y);
+  out.noise_rms = noise_of(lm.fit.residual);
   // Noise alone lowers a fit's residual by about (parameters x sigma^2): a smaller gain is no
   // evidence, and taking it would move the model with every run's noise.
   if (!significantly_better(out.after.rms * out.after.rms, out.before.rms * out.before.rms,

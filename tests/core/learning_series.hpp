@@ -64,7 +64,7 @@ inline std::vector<SeriesRun> learning_series(const CompensationJob& job,
       LearningStep step;
       step.previous_control_points = axis.control_points;
       step.tracking_error = axis.desired - align_measurement(measured, predicted, m.delay.samples);
-      step.noise_rms = m.after.rms;
+      step.noise_rms = m.noise_rms;
       next.job.axes[a].plant = m.model;
       next.job.axes[a].learning = step;
       next.model_note[a] = m.message.empty() ? "refined" : m.message;

@@ -94,6 +94,7 @@ TEST_P(LearningCorner, ModelUpdateAfterOneRunIsWithinOneAndAHalfOfTrueModel) {
     if (GetParam().noise > 0) {  // the residual is the noise: nothing of the model is left
       EXPECT_NEAR(m.after.rms, GetParam().noise, 0.05 * GetParam().noise);
     }
+    EXPECT_NEAR(m.noise_rms, GetParam().noise, 0.05 * GetParam().noise + 1e-6);
     updated.axes[a].plant = m.model;
   }
   const CompensationResult run1 = compensate(updated);
@@ -205,6 +206,51 @@ TEST(Learning, EstimatesAndAlignsAMeasurementDelay) {
       1.5 *
       learning_reference().at("corners").at(0).at("axes").at(0).at("true_fbs_rms").get<double>();
   EXPECT_LE(true_error(s.truth, r.axes[0], s.job.sample_time_s), bound);
+}
+
+// A machine whose static gain the model cannot follow (0.2 % high, e.g. an encoder scale; the
+// refinement keeps the model's static gain) and whose measurement is 2 samples late: the
+// delay still wins on the fit, the missed gain is not taken for noise, and learning corrects
+// the tracking error that the model cannot explain.
+TEST(Learning, AGainErrorIsLearnedNotTakenForNoise) {
+  const SeedRun s;
+  ModalModel machine = s.model;
+  for (Mode& mode : machine.modes) mode.alpha *= 1.002, mode.beta *= 1.002;
+  const Eigen::VectorXd y =
+      predict_measurement(machine, s.command(), s.job.sample_time_s, MeasuredQuantity::kPosition);
+  constexpr long kDelay = 2;
+  Eigen::VectorXd measured(y.size());
+  measured.head(kDelay).setConstant(y(0));
+  measured.tail(y.size() - kDelay) = y.head(y.size() - kDelay);
+  std::mt19937_64 rng(11);
+  std::normal_distribution<double> n(0.0, 1e-4);
+  for (Eigen::Index k = 0; k < measured.size(); ++k) measured(k) += n(rng);
+  const ModelRefinement m = refine_modal_model(s.model, s.command(), measured, s.job.sample_time_s);
+  EXPECT_EQ(m.delay.samples, kDelay) << m.message;
+  EXPECT_GT(m.after.rms, 2 * m.noise_rms);  // part of the gain error stays in the residual ...
+  EXPECT_NEAR(m.noise_rms, 1e-4, 1e-5);     // ... and is not counted as noise
+  LearningStep step;
+  step.previous_control_points = s.result.axes[0].control_points;
+  const Eigen::VectorXd predicted =
+      predict_measurement(m.model, s.command(), s.job.sample_time_s, MeasuredQuantity::kPosition);
+  step.tracking_error =
+      s.result.axes[0].desired - align_measurement(measured, predicted, m.delay.samples);
+  step.noise_rms = m.noise_rms;
+  CompensationJob next = s.job;
+  next.axes.resize(1);
+  next.axes[0].plant = m.model;
+  next.axes[0].learning = step;
+  const CompensationResult r = compensate(next);
+  ASSERT_TRUE(r.succeeded());
+  EXPECT_GT(r.axes[0].learning->gain, 0.99);
+  const double before = testing::true_error(machine, s.result.axes[0], s.job.sample_time_s);
+  const double after = testing::true_error(machine, r.axes[0], s.job.sample_time_s);
+  // FBS's own floor on this job: fbs_reference.py's X figure for Table 1 (the machine differs
+  // only by its 0.2 % gain).
+  const double floor =
+      testing::reference().at("seed_butterfly").at("axes").at(0).at("rms_error").get<double>();
+  EXPECT_LT(after, 0.3 * before) << before * 1e3 << " um -> " << after * 1e3 << " um";
+  EXPECT_LT(after, 1.1 * floor) << after * 1e3 << " um against FBS's floor " << floor * 1e3;
 }
 
 TEST(Learning, RefinesFromAnAccelerationMeasurement) {

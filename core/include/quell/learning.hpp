@@ -64,6 +64,9 @@ struct ModelRefinement {
   long correlated_delay_samples = 0;
   PredictionError before;  ///< of the warm-start model
   PredictionError after;   ///< of `model`
+  /// The measurement noise, estimated from the second differences of the residual (what the
+  /// model misses is smooth, noise is not): LearningStep::noise_rms. Position units.
+  double noise_rms = 0;
   int iterations = 0;
   bool converged = false;
   long samples_used = 0;  ///< aligned samples the fit used
