@@ -6,6 +6,8 @@ add_library(quell_codec
   src/plant_codec.cpp
   src/job_sections.cpp
   src/job_codec.cpp
+  src/measurement_codec.cpp
+  src/measurement_csv.cpp
   src/result_codec.cpp
   src/shortest_double.cpp
   src/stream_codec.cpp)

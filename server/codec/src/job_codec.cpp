@@ -24,10 +24,12 @@ Eigen::VectorXd read_desired(const JsonNode& desired) {
   return samples;
 }
 
-PlantModel read_axis_plant(const JsonNode& axis, const PlantResolver& resolve) {
+PlantModel read_axis_plant(const JsonNode& axis, const VersionedPlantResolver& resolve) {
   const auto plant = axis.optional("plant");
   const auto plant_id = axis.optional("plant_id");
   if (plant && plant_id) axis.fail("give either plant or plant_id, not both");
+  const auto plant_version = axis.optional("plant_version");
+  if (plant_version && !plant_id) plant_version->fail("only used with plant_id");
   if (plant) {
     try {
       return plant_from_json(plant->value()).model;
@@ -39,8 +41,15 @@ PlantModel read_axis_plant(const JsonNode& axis, const PlantResolver& resolve) {
     throw InvalidInput(detail::join_path(axis.path(), "plant"),
                        "missing required field (or give plant_id)");
   }
-  const std::string id = plant_id->string(kMaxNameLength);
-  std::optional<PlantModel> stored = resolve ? resolve(id) : std::nullopt;
+  PlantReference reference{.id = plant_id->string(kMaxNameLength)};
+  if (plant_version) {
+    reference.version = static_cast<int>(plant_version->integer(1, 1'000'000'000));
+  }
+  const std::string& id = reference.id;
+  std::optional<PlantModel> stored = resolve ? resolve(reference) : std::nullopt;
+  if (!stored && plant_version) {
+    plant_version->fail("plant '" + id + "' has no version " + std::to_string(*reference.version));
+  }
   if (!stored) plant_id->fail("unknown plant id '" + id + "'");
   try {
     quell::validate(*stored);
@@ -50,8 +59,8 @@ PlantModel read_axis_plant(const JsonNode& axis, const PlantResolver& resolve) {
   return std::move(*stored);
 }
 
-AxisJob read_axis(const JsonNode& axis, const PlantResolver& resolve) {
-  axis.expect_object({"name", "desired", "plant", "plant_id"});
+AxisJob read_axis(const JsonNode& axis, const VersionedPlantResolver& resolve) {
+  axis.expect_object({"name", "desired", "plant", "plant_id", "plant_version"});
   AxisJob result;
   result.name = axis.required("name").string(kMaxNameLength);
   result.desired = read_desired(axis.required("desired"));
@@ -59,7 +68,7 @@ AxisJob read_axis(const JsonNode& axis, const PlantResolver& resolve) {
   return result;
 }
 
-std::vector<AxisJob> read_axes(const JsonNode& axes, const PlantResolver& resolve) {
+std::vector<AxisJob> read_axes(const JsonNode& axes, const VersionedPlantResolver& resolve) {
   const std::size_t count = axes.expect_array(kMaxAxes);
   std::vector<AxisJob> result;
   result.reserve(count);
@@ -108,7 +117,7 @@ void check_problem_size(const JsonNode& root, const CompensationJob& job) {
 
 }  // namespace
 
-CompensationJob read_job(const json& job, const PlantResolver& resolve) {
+CompensationJob read_job(const json& job, const VersionedPlantResolver& resolve) {
   const JsonNode root(job, "");
   root.expect_object({"sample_time_s", "axes", "spline", "limits", "initial_conditions",
                       "tracking_weights", "settle_s", "lookahead", "compare"});
@@ -139,10 +148,31 @@ CompensationJob read_job(const json& job, const PlantResolver& resolve) {
   return result;
 }
 
-CompensationJob job_from_json(const json& job, const PlantResolver& resolve) {
+CompensationJob job_from_json(const json& job, const VersionedPlantResolver& resolve) {
   CompensationJob result = read_job(job, resolve);
   quell::validate(result);  // core's rules; its field paths are C2 paths already
   return result;
+}
+
+namespace {
+
+// A plain resolver knows one version of each plant: a job asking for a version is refused by
+// read_axis_plant ("has no version").
+VersionedPlantResolver without_versions(const PlantResolver& resolve) {
+  return [&resolve](const PlantReference& reference) -> std::optional<PlantModel> {
+    if (reference.version || !resolve) return std::nullopt;
+    return resolve(reference.id);
+  };
+}
+
+}  // namespace
+
+CompensationJob read_job(const json& job, const PlantResolver& resolve) {
+  return read_job(job, without_versions(resolve));
+}
+
+CompensationJob job_from_json(const json& job, const PlantResolver& resolve) {
+  return job_from_json(job, without_versions(resolve));
 }
 
 PlantResolver no_stored_plants() {

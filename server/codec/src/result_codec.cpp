@@ -6,6 +6,7 @@
 
 #include "quell/codec/enums.hpp"
 #include "quell/codec/json_codec.hpp"
+#include "quell/codec/measurement_codec.hpp"
 #include "quell/codec/shortest_double.hpp"
 
 namespace quell::codec {
@@ -63,6 +64,7 @@ json axis_to_json(const AxisResult& axis, const ResultJsonOptions& options,
     }
     object["baselines"] = std::move(baselines);
   }
+  if (axis.learning) object["learning"] = learning_report_to_json(*axis.learning);
   if (with_series)
     for (const Series& s : axis_series(axis, options)) object[s.key] = series_to_json(*s.values);
   return object;

@@ -96,4 +96,17 @@ void remove_file_durably(const std::filesystem::path& path, bool sync) {
   if (sync) fsync_directory(path.parent_path().empty() ? "." : path.parent_path());
 }
 
+void create_directory_durably(const std::filesystem::path& directory, bool sync) {
+  if (std::filesystem::is_directory(directory)) return;
+  std::filesystem::create_directories(directory);
+  if (sync) fsync_directory(directory.parent_path().empty() ? "." : directory.parent_path());
+}
+
+void remove_directory_durably(const std::filesystem::path& directory, bool sync) {
+  std::error_code error;
+  if (std::filesystem::remove_all(directory, error) == 0 && !error) return;
+  if (error) throw std::system_error(error, "cannot remove " + directory.string());
+  if (sync) fsync_directory(directory.parent_path().empty() ? "." : directory.parent_path());
+}
+
 }  // namespace quell::store

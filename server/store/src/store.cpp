@@ -13,6 +13,8 @@ namespace fs = std::filesystem;
 constexpr const char* kPlants = "plants";
 constexpr const char* kJobs = "jobs";
 constexpr const char* kResults = "results";
+constexpr const char* kPlantVersions = "plant_versions";
+constexpr const char* kMeasurements = "measurements";
 constexpr const char* kJson = ".json";
 constexpr const char* kOutcome = ".outcome.json";
 
@@ -49,15 +51,21 @@ std::optional<nlohmann::json> read_json(const fs::path& path, std::vector<std::s
 }  // namespace
 
 Store::Store(fs::path root, bool sync) : root_(std::move(root)), sync_(sync) {
-  for (const char* folder : {kPlants, kJobs, kResults}) {
+  for (const char* folder : {kPlants, kJobs, kResults, kPlantVersions, kMeasurements}) {
     fs::create_directories(root_ / folder);
     // A crash between write and rename leaves "<name>.tmp-<pid>-<n>": never a valid object.
-    for (const auto& entry : fs::directory_iterator(root_ / folder)) {
-      if (entry.path().filename().string().find(".tmp-") != std::string::npos) {
+    for (const auto& entry : fs::recursive_directory_iterator(root_ / folder)) {
+      if (entry.is_regular_file() &&
+          entry.path().filename().string().find(".tmp-") != std::string::npos) {
         fs::remove(entry.path());
       }
     }
   }
+}
+
+fs::path Store::folder_of(const char* folder, const std::string& owner) const {
+  if (!is_safe_id(owner)) throw std::invalid_argument("unsafe store id '" + owner + "'");
+  return root_ / folder / owner;
 }
 
 bool Store::is_safe_id(const std::string& id) {
@@ -93,6 +101,26 @@ LoadedState Store::load() const {
       state.pending.push_back(std::move(*job));
     }
   }
+  // Per-owner folders; a version folder whose plant is gone is left from an interrupted DELETE.
+  for (const auto& owner : fs::directory_iterator(root_ / kPlantVersions)) {
+    const std::string id = owner.path().filename().string();
+    if (!owner.is_directory() || !is_safe_id(id)) continue;
+    if (!fs::exists(file(kPlants, id, kJson))) continue;
+    for (const std::string& version : ids_in(owner.path(), kJson)) {
+      if (auto record = read_json(owner.path() / (version + kJson), state.warnings)) {
+        state.plant_versions.push_back(std::move(*record));
+      }
+    }
+  }
+  for (const auto& owner : fs::directory_iterator(root_ / kMeasurements)) {
+    const std::string job_id = owner.path().filename().string();
+    if (!owner.is_directory() || !is_safe_id(job_id)) continue;
+    for (const std::string& id : ids_in(owner.path(), kJson)) {
+      if (auto record = read_json(owner.path() / (id + kJson), state.warnings)) {
+        state.measurements.push_back(std::move(*record));
+      }
+    }
+  }
   return state;
 }
 
@@ -102,6 +130,38 @@ void Store::put_plant(const std::string& id, const nlohmann::json& record) const
 
 void Store::remove_plant(const std::string& id) const {
   remove_file_durably(file(kPlants, id, kJson), sync_);
+  remove_plant_versions(id);
+}
+
+void Store::put_plant_version(const std::string& id, int version,
+                              const nlohmann::json& record) const {
+  const fs::path folder = folder_of(kPlantVersions, id);
+  create_directory_durably(folder, sync_);
+  write_file_atomically(folder / (std::to_string(version) + kJson), record.dump(), sync_);
+}
+
+void Store::remove_plant_versions(const std::string& id) const {
+  remove_directory_durably(folder_of(kPlantVersions, id), sync_);
+}
+
+void Store::put_measurement(const std::string& job_id, const std::string& measurement_id,
+                            const nlohmann::json& record) const {
+  if (!is_safe_id(measurement_id)) {
+    throw std::invalid_argument("unsafe store id '" + measurement_id + "'");
+  }
+  const fs::path folder = folder_of(kMeasurements, job_id);
+  create_directory_durably(folder, sync_);
+  write_file_atomically(folder / (measurement_id + kJson),
+                        record.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace),
+                        sync_);
+}
+
+std::optional<nlohmann::json> Store::load_measurement(const std::string& job_id,
+                                                      const std::string& measurement_id) const {
+  if (!is_safe_id(measurement_id)) return std::nullopt;
+  const auto text = read_file(folder_of(kMeasurements, job_id) / (measurement_id + kJson));
+  if (!text) return std::nullopt;
+  return nlohmann::json::parse(*text);
 }
 
 void Store::put_job(const std::string& id, const nlohmann::json& record) const {

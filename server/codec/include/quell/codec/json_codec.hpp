@@ -22,6 +22,16 @@ using PlantResolver = std::function<std::optional<PlantModel>(const std::string&
 /// A resolver that knows no plant (the CLI has no plant store).
 PlantResolver no_stored_plants();
 
+/// C2 "plant_id" with its optional "plant_version" (>= 1; the newest when absent).
+struct PlantReference {
+  std::string id;
+  std::optional<int> version;
+};
+
+/// Finds a stored plant by id and version (the REST service's store keeps versions);
+/// nullopt when there is none.
+using VersionedPlantResolver = std::function<std::optional<PlantModel>(const PlantReference&)>;
+
 /// Parses JSON text. Syntax errors, number overflow ("1e400") and duplicate keys in an object
 /// become InvalidInput (field "" or the duplicated key's path) with line and column.
 nlohmann::json parse_json(std::string_view text);
@@ -53,6 +63,12 @@ CompensationJob job_from_json(const nlohmann::json& job, const PlantResolver& re
 /// enums, sizes and the codec's own range checks only. For tests of the codec, and for front
 /// ends that accept what a later core build may support (limits, limited look-ahead).
 CompensationJob read_job(const nlohmann::json& job, const PlantResolver& resolve);
+
+/// The same with plant versions. A plain PlantResolver above refuses "plant_version" (a front
+/// without a versioned store cannot honour it). C2 "learn_from" is not read here (refused as
+/// an unknown field): the REST service expands it into a full job first.
+CompensationJob job_from_json(const nlohmann::json& job, const VersionedPlantResolver& resolve);
+CompensationJob read_job(const nlohmann::json& job, const VersionedPlantResolver& resolve);
 
 /// What result_to_json adds beyond C3 (large series, off by default).
 struct ResultJsonOptions {

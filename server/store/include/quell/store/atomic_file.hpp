@@ -21,4 +21,11 @@ std::optional<std::string> read_file(const std::filesystem::path& path);
 /// Removes `path` (no error when absent) and fsyncs its directory so the removal is durable.
 void remove_file_durably(const std::filesystem::path& path, bool sync = true);
 
+/// Creates `directory` (and missing parents) and fsyncs the parent, so that files written
+/// into it later are not lost with a directory entry that never reached the disk.
+void create_directory_durably(const std::filesystem::path& directory, bool sync = true);
+
+/// Removes `directory` and everything in it (no error when absent), durably.
+void remove_directory_durably(const std::filesystem::path& directory, bool sync = true);
+
 }  // namespace quell::store

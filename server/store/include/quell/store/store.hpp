@@ -3,6 +3,9 @@
 //   jobs/<id>.json           job record, written when a job is accepted (before the 202)
 //   results/<id>.json        C3 result with all series (succeeded and solver-failed jobs)
 //   results/<id>.outcome.json  small summary; its presence marks the job as finished
+//   plant_versions/<id>/<v>.json  version v >= 2 of plant <id> (version 1 is plants/<id>.json):
+//                            {"id", "version", "created_at", "created_ms", "source", "model", ...}
+//   measurements/<job_id>/<mid>.json  a C7 measurement of an executed job, with its series
 // A job record without an outcome was queued or running when the process stopped: it is
 // re-queued on start, never dropped.
 #pragma once
@@ -22,6 +25,10 @@ struct LoadedState {
   std::vector<nlohmann::json> plants;    ///< plant records, any order
   std::vector<nlohmann::json> outcomes;  ///< outcome summaries of finished jobs
   std::vector<nlohmann::json> pending;   ///< job records without an outcome
+  /// plant_versions records of plants that exist, any order
+  std::vector<nlohmann::json> plant_versions;
+  /// measurement records with their series, any order
+  std::vector<nlohmann::json> measurements;
   std::vector<std::string> warnings;     ///< "cannot parse jobs/x.json: ..."
 };
 
@@ -37,7 +44,19 @@ class Store {
   LoadedState load() const;
 
   void put_plant(const std::string& id, const nlohmann::json& record) const;
+  /// Removes the plant with all its versions (plants/<id>.json first, so that a crash midway
+  /// leaves no plant, only orphaned versions that load() ignores).
   void remove_plant(const std::string& id) const;
+  /// Version `version` >= 2 of plant `id`, durable when this returns.
+  void put_plant_version(const std::string& id, int version, const nlohmann::json& record) const;
+  /// Only the versions >= 2 (plants/<id>.json itself is not touched).
+  void remove_plant_versions(const std::string& id) const;
+
+  /// A measurement record of job `job_id`, durable when this returns.
+  void put_measurement(const std::string& job_id, const std::string& measurement_id,
+                       const nlohmann::json& record) const;
+  std::optional<nlohmann::json> load_measurement(const std::string& job_id,
+                                                 const std::string& measurement_id) const;
 
   void put_job(const std::string& id, const nlohmann::json& record) const;
   std::optional<nlohmann::json> load_job(const std::string& id) const;
@@ -52,6 +71,8 @@ class Store {
 
  private:
   std::filesystem::path file(const char* folder, const std::string& id, const char* suffix) const;
+  /// root/<folder>/<owner>: the per-object folder of versions or measurements.
+  std::filesystem::path folder_of(const char* folder, const std::string& owner) const;
 
   std::filesystem::path root_;
   bool sync_ = true;
