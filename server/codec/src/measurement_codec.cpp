@@ -30,7 +30,8 @@ MeasuredAxis read_axis(const JsonNode& axis) {
   if (const auto quantity = axis.optional("quantity")) {
     const std::string name = quantity->string(kMaxNameLength);
     const auto parsed = measured_quantity_from_string(name);
-    if (!parsed) quantity->fail("unknown quantity '" + name + "' (allowed: position, acceleration)");
+    if (!parsed)
+      quantity->fail("unknown quantity '" + name + "' (allowed: position, acceleration)");
     result.quantity = *parsed;
   }
   result.output = read_samples(axis.required("output"));

@@ -185,9 +185,9 @@ MeasurementInput measurement_from_csv(std::string_view text,
     for (std::size_t c = 0; c < cells.size(); ++c) {
       const auto value = to_number(cells[c]);
       if (!value) {
-        throw InvalidInput(line_field(line_number),
-                           "cell " + std::to_string(c + 1) + " is not a number: '" +
-                               std::string(cells[c]) + "'");
+        throw InvalidInput(
+            line_field(line_number),
+            "cell " + std::to_string(c + 1) + " is not a number: '" + std::string(cells[c]) + "'");
       }
       values[c].push_back(*value);
     }
@@ -231,8 +231,8 @@ MeasurementInput measurement_from_csv(std::string_view text,
       if (!(std::abs(t[k] - expected) <= 0.01 * dt)) {
         throw InvalidInput("t[" + std::to_string(k) + "]",
                            "not uniformly sampled: " + std::to_string(t[k]) + " s, expected " +
-                               std::to_string(expected) + " s (sample time " +
-                               std::to_string(dt) + " s)");
+                               std::to_string(expected) + " s (sample time " + std::to_string(dt) +
+                               " s)");
       }
     }
     from_time = dt;

@@ -50,11 +50,11 @@ MeasurementInput measurement_from_csv(std::string_view text,
 
 /// C2 "learn_from": iterate on an executed job from one of its measurements.
 struct LearnFromSpec {
-  std::string job_id;                        ///< the source job
-  std::optional<std::string> measurement;    ///< its measurement id; newest when empty
-  std::optional<double> gain;                ///< L in (0, 1]; chosen from the noise when empty
-  std::optional<double> regularization;      ///< lambda >= 0; core's default when empty
-  bool update_model = true;                  ///< use the measurement's refined plant
+  std::string job_id;                      ///< the source job
+  std::optional<std::string> measurement;  ///< its measurement id; newest when empty
+  std::optional<double> gain;              ///< L in (0, 1]; chosen from the noise when empty
+  std::optional<double> regularization;    ///< lambda >= 0; core's default when empty
+  bool update_model = true;                ///< use the measurement's refined plant
 };
 
 /// Field paths are relative to the learn_from object ("gain"); callers prefix "learn_from".

@@ -29,7 +29,7 @@ struct LoadedState {
   std::vector<nlohmann::json> plant_versions;
   /// measurement records with their series, any order
   std::vector<nlohmann::json> measurements;
-  std::vector<std::string> warnings;     ///< "cannot parse jobs/x.json: ..."
+  std::vector<std::string> warnings;  ///< "cannot parse jobs/x.json: ..."
 };
 
 class Store {
