@@ -11,7 +11,7 @@ info:
     path of the offending value (`axes[1].desired[17]`) or "" when the error is not about
     one field. Codes: invalid_json, invalid_field, unknown_plant, too_many_samples,
     invalid_query, not_applicable (400); unauthorized (401); not_found (404);
-    method_not_allowed (405, with Allow); already_finished, no_result (409);
+    method_not_allowed (405, with Allow); already_finished, no_result, not_succeeded (409);
     too_large (413); header_too_large (431); unsupported_media_type (415);
     queue_full, shutting_down (503, with Retry-After); internal (500).
 
@@ -40,6 +40,54 @@ components:
     Plant: {$ref: 'schemas/plant.schema.json'}
     Job: {$ref: 'schemas/job.schema.json'}
     Result: {$ref: 'schemas/result.schema.json'}
+    Measurement: {$ref: 'schemas/measurement.schema.json'}
+    MeasurementRecord: {$ref: 'schemas/measurement.schema.json#/$defs/record'}
+    MeasurementList: {$ref: 'schemas/measurement.schema.json#/$defs/list'}
+    MeasurementPlot: {$ref: 'schemas/measurement.schema.json#/$defs/plot'}
+    PlantVersion:
+      type: object
+      required: [version, created_at, source, model]
+      properties:
+        id: {type: string, description: 'GET /plants/{id}/versions/{version} only'}
+        version: {type: integer, minimum: 1}
+        created_at: {type: string}
+        source:
+          oneOf:
+            - {type: object, required: [kind], properties: {kind: {const: posted}}}
+            - type: object
+              required: [kind, job_id, measurement_id, from_version]
+              properties:
+                kind: {const: measurement}
+                job_id: {type: string}
+                measurement_id: {type: string}
+                from_version: {type: integer}
+        model: {$ref: 'schemas/plant.schema.json#/$defs/model'}
+        fit_summary: {type: object, description: 'version 1 of an identified plant: its FRF fit; measured versions: prediction errors before/after, iterations, converged, samples_used'}
+    PlantRef:
+      type: object
+      required: [id, version]
+      properties: {id: {type: string}, version: {type: integer, minimum: 1}}
+    SeriesJob:
+      type: object
+      required: [job_id, iteration, status, created_at, axes]
+      properties:
+        job_id: {type: string}
+        iteration: {type: integer, minimum: 0, description: '0 for the root job, source + 1 for a learn_from job'}
+        status: {enum: [queued, running, succeeded, failed, cancelled]}
+        created_at: {type: string}
+        learn_from: {type: object, description: 'the C2 learn_from, with the measurement used'}
+        measurement: {type: string, description: "the job's newest measurement id"}
+        axes:
+          type: array
+          items:
+            type: object
+            required: [name]
+            properties:
+              name: {type: string}
+              plant: {$ref: '#/components/schemas/PlantRef'}
+              predicted_rms_error: {type: number, description: finished jobs}
+              measured_rms_error: {type: number, description: "from the job's newest measurement (position axes)"}
+              learning: {type: object, description: 'C3 axes[i].learning of a learn_from job'}
     Error:
       type: object
       required: [error]
@@ -63,6 +111,9 @@ components:
         started_at: {type: string}
         finished_at: {type: string}
         queue_position: {type: integer, description: 'queued jobs: how many are ahead'}
+        series_id: {type: string, description: 'the learning series (root job id; GET /series/{id})'}
+        iteration: {type: integer, description: 'position in the series: 0 root, source + 1 for learn_from'}
+        learn_from: {type: object, description: 'learn_from jobs: the C2 learn_from with the measurement used'}
         cancel_requested: {type: boolean}
         result_available: {type: boolean}
         axes:
@@ -76,6 +127,8 @@ components:
               max_error: {type: number}
               uncompensated_rms_error: {type: number}
               uncompensated_max_error: {type: number}
+              plant: {$ref: '#/components/schemas/PlantRef', description: 'stored plants: the version the axis used'}
+              learning: {type: object, description: 'learn_from jobs, finished: C3 axes[i].learning'}
         contour:
           type: object
           properties:
@@ -262,7 +315,24 @@ paths:
         '400': {$ref: '#/components/responses/Error400'}
     post:
       summary: Queue a C2 job
-      description: Validated completely and written to disk before the 202; runs on the worker pool.
+      description: |
+        Validated completely and written to disk before the 202; runs on the worker pool.
+
+        An axis with `plant_id` may give `plant_version` (default: the newest at submission);
+        the job records the version (JobView and C3 `axes[i].plant`).
+
+        `learn_from {job_id, measurement?, gain?, regularization?, update_model?}`: the next
+        iteration of a learning loop. Everything else may be left out; it is inherited from the
+        source job (fields given override; `spline`, `settle_s` and `sample_time_s` must equal
+        the source's, `axes` must keep its names and desired lengths; `lookahead.mode` must be
+        full). Per axis p_k = the source's control points, e_k = source desired - aligned
+        measured output (acceleration measurements: desired - the refined model's predicted
+        position), noise = the measurement's prediction_error_after.rms; the plant is the
+        measurement's refined model when update_model (default) and the axis was refined,
+        else the source's. Errors: unknown job (400, `learn_from.job_id`), source not succeeded
+        (409, `learn_from.job_id`), measurement unknown, of another job, or none yet (400,
+        `learn_from.measurement`). The result adds `learn_from`, `series_id` and
+        `axes[i].learning`.
       security: [{bearer: []}, {}]
       requestBody:
         required: true
@@ -343,6 +413,164 @@ paths:
         '400': {$ref: '#/components/responses/Error400'}
         '404': {$ref: '#/components/responses/Error404'}
         '409': {$ref: '#/components/responses/Error409'}
+  /plants/{id}/versions:
+    parameters: [{$ref: '#/components/parameters/id'}]
+    get:
+      summary: Every version of a stored plant, oldest first
+      description: |
+        POST /plants stores version 1; a measurement whose refined model predicts the run better
+        than the job's model stores the next version (GET /plants/{id} then returns it, with
+        "version"). Old versions stay; DELETE /plants/{id} removes all. A plant replaced under
+        the same id (seed preload, DDS) starts again at version 1.
+      responses:
+        '200':
+          description: The versions
+          content:
+            application/json:
+              schema:
+                type: object
+                required: [id, versions]
+                properties:
+                  id: {type: string}
+                  versions: {type: array, items: {$ref: '#/components/schemas/PlantVersion'}}
+        '404': {$ref: '#/components/responses/Error404'}
+  /plants/{id}/versions/{version}:
+    parameters:
+      - {$ref: '#/components/parameters/id'}
+      - {name: version, in: path, required: true, schema: {type: integer, minimum: 1}}
+    get:
+      summary: One version of a stored plant
+      responses:
+        '200': {description: The version, content: {application/json: {schema: {$ref: '#/components/schemas/PlantVersion'}}}}
+        '404': {$ref: '#/components/responses/Error404'}
+  /jobs/{id}/measurements:
+    parameters: [{$ref: '#/components/parameters/id'}]
+    post:
+      summary: Add a measured run of a succeeded job (C7); refines its plants
+      description: |
+        JSON (schemas/measurement.schema.json) or CSV (Content-Type text/csv): a header row,
+        then one row per sample; column `t` (s, uniform within 1 % of a sample: gives the
+        sample time) or query `sample_time_s`; per axis a column `<axis>` or `<axis>.output`,
+        optionally `<axis>.command`; query `quantity` (position|acceleration, all axes),
+        `delay_samples`, `update_plants`, `job_id`. Samples are indexed like the job's command
+        (desired + settle hold). JSON and CSV give the same record.
+
+        Per axis: the job's model predicts the measured quantity from the executed command; one
+        delay for the whole measurement (given, or estimated on the first position axis within
+        min(200, samples/4)); with update_plants (default) a modal plant is refined from the run
+        (output-error fit, DC gain kept) and, when the job used a stored plant and the refined
+        model predicts better (after.rms < before.rms), stored as its next version. Position
+        axes report the measured tracking error desired - aligned measurement (with the refined
+        model filling the last delay samples). The fit runs before the 201 (on a handler thread,
+        ~0.1-0.5 s per axis at 10^4 samples; bounded by the job budget --max-samples per axis).
+        The 201 comes only after the record (and any plant version) is durably stored.
+
+        400 (field named, nothing stored): job_id of another job (`job_id`); sample time
+        different from the job's (`sample_time_s`); unknown or repeated axis (`axes[i].name`);
+        a job axis not measured (`axes`); wrong length (`axes[i].output`, both lengths in the
+        message); non-finite sample (`axes[i].output[17]`); `command` likewise; negative delay
+        or one leaving less than half the samples (`delay_samples`); more samples than the job
+        budget (`axes[i].output`). 404 unknown job; 409 (not_succeeded) a job that has not
+        succeeded.
+      security: [{bearer: []}, {}]
+      parameters:
+        - {name: sample_time_s, in: query, schema: {type: number}, description: CSV only}
+        - {name: quantity, in: query, schema: {enum: [position, acceleration]}, description: CSV only}
+        - {name: delay_samples, in: query, schema: {type: integer, minimum: 0}, description: CSV only}
+        - {name: update_plants, in: query, schema: {type: boolean}, description: CSV only}
+        - {name: job_id, in: query, schema: {type: string}, description: CSV only}
+      requestBody:
+        required: true
+        content:
+          application/json: {schema: {$ref: '#/components/schemas/Measurement'}}
+          text/csv:
+            schema: {type: string}
+            example: "t,x,y\n0,0,0\n0.001,0.00001,0.00002\n"
+      responses:
+        '201':
+          description: The stored record (without sample series); Location names it
+          content: {application/json: {schema: {$ref: '#/components/schemas/MeasurementRecord'}}}
+        '400': {$ref: '#/components/responses/Error400'}
+        '401': {$ref: '#/components/responses/Error401'}
+        '404': {$ref: '#/components/responses/Error404'}
+        '409': {$ref: '#/components/responses/Error409'}
+        '413': {$ref: '#/components/responses/Error413'}
+        '415': {$ref: '#/components/responses/Error415'}
+    get:
+      summary: "The job's measurements, oldest first, without sample series"
+      responses:
+        '200': {description: The records, content: {application/json: {schema: {$ref: '#/components/schemas/MeasurementList'}}}}
+        '404': {$ref: '#/components/responses/Error404'}
+  /jobs/{id}/measurements/{mid}:
+    parameters:
+      - {$ref: '#/components/parameters/id'}
+      - {name: mid, in: path, required: true, schema: {type: string}}
+    get:
+      summary: One measurement with its series (axes[i].output, axes[i].command = the executed command)
+      responses:
+        '200': {description: The record, content: {application/json: {schema: {$ref: '#/components/schemas/MeasurementRecord'}}}}
+        '404': {$ref: '#/components/responses/Error404'}
+  /jobs/{id}/measurements/{mid}/plot:
+    parameters:
+      - {$ref: '#/components/parameters/id'}
+      - {name: mid, in: path, required: true, schema: {type: string}}
+    get:
+      summary: Overlay for the dashboard, min/max-decimated like /plot/{series}
+      description: |
+        Per axis, in the measured quantity (position; acceleration axes: all four curves as
+        accelerations): desired (with settle hold), predicted (the job's own prediction),
+        measured (aligned by the delay), refined_predicted (the refined model's prediction of
+        the executed command; the job's model when the plant was not refined).
+      parameters:
+        - {name: max_points, in: query, schema: {type: integer, default: 2000, minimum: 2, maximum: 200000}}
+      responses:
+        '200': {description: Plot data, content: {application/json: {schema: {$ref: '#/components/schemas/MeasurementPlot'}}}}
+        '400': {$ref: '#/components/responses/Error400'}
+        '404': {$ref: '#/components/responses/Error404'}
+        '409': {$ref: '#/components/responses/Error409'}
+  /series:
+    get:
+      summary: Learning series (loops of learn_from jobs)
+      description: |
+        Every job belongs to exactly one series: a job without learn_from is the root of its own
+        (series id = its job id, iteration 0); a learn_from job joins its source's series with
+        iteration = source's + 1. This list shows only the series that are loops (two jobs or
+        more) or have a measurement (ready for their next iteration); GET /series/{id} answers
+        for every job's series. Newest activity first.
+      responses:
+        '200':
+          description: The series
+          content:
+            application/json:
+              schema:
+                type: object
+                required: [series]
+                properties:
+                  series:
+                    type: array
+                    items:
+                      type: object
+                      required: [id, jobs, newest]
+                      properties:
+                        id: {type: string}
+                        jobs: {type: integer, description: number of jobs}
+                        newest: {type: object, properties: {job_id: {type: string}, iteration: {type: integer}, status: {type: string}, created_at: {type: string}}}
+  /series/{id}:
+    parameters: [{$ref: '#/components/parameters/id'}]
+    get:
+      summary: The jobs of one series, by iteration
+      responses:
+        '200':
+          description: The series
+          content:
+            application/json:
+              schema:
+                type: object
+                required: [id, jobs]
+                properties:
+                  id: {type: string}
+                  jobs: {type: array, items: {$ref: '#/components/schemas/SeriesJob'}}
+        '404': {$ref: '#/components/responses/Error404'}
   /health:
     get:
       summary: Liveness (also at /health)

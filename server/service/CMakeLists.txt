@@ -5,8 +5,13 @@ add_library(quell_service
   src/frequency_response.cpp
   src/http_message.cpp
   src/job_manager.cpp
+  src/job_record.cpp
   src/job_routes.cpp
+  src/learning_routes.cpp
   src/log.cpp
+  src/measurement_analysis.cpp
+  src/measurement_registry.cpp
+  src/measurement_routes.cpp
   src/metrics.cpp
   src/plant_registry.cpp
   src/plant_routes.cpp
@@ -15,6 +20,7 @@ add_library(quell_service
   src/result_csv.cpp
   src/result_routes.cpp
   src/route_support.cpp
+  src/series_routes.cpp
   src/service.cpp
   src/solver.cpp
   src/static_files.cpp

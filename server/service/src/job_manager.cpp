@@ -5,6 +5,7 @@
 
 #include "quell/codec/json_codec.hpp"
 #include "quell/service/clock.hpp"
+#include "quell/service/job_record.hpp"
 #include "quell/service/log.hpp"
 
 namespace quell::service {
@@ -25,6 +26,7 @@ struct JobManager::Entry {
   json outcome;             ///< the finished job's view (also on disk)
   bool has_result = false;  ///< a C3 result exists (succeeded, or failed by the solver)
   std::shared_ptr<const json> unwritten_result;  ///< published, still being written to disk
+  json annotations;  ///< job_record.hpp: series, plants, learn_from (null: none)
 };
 
 namespace {
@@ -122,15 +124,9 @@ void JobManager::restore(const std::vector<json>& outcomes, const std::vector<js
       warnings.push_back("skipping a stored job without a valid id");
       continue;
     }
+    entry->annotations = record->value("annotations", json());
     try {
-      const json& plants = record->at("plants");
-      const codec::PlantResolver resolve =
-          [&plants](const std::string& id) -> std::optional<PlantModel> {
-        if (!plants.contains(id)) return std::nullopt;
-        return codec::plant_from_json(plants.at(id)).model;
-      };
-      auto job =
-          std::make_shared<CompensationJob>(codec::job_from_json(record->at("job"), resolve));
+      auto job = std::make_shared<CompensationJob>(job_from_record(*record));
       for (const AxisJob& axis : job->axes) entry->axis_names.push_back(axis.name);
       entry->job = std::move(job);
       entries_[entry->id] = entry;
@@ -147,6 +143,8 @@ void JobManager::restore(const std::vector<json>& outcomes, const std::vector<js
           {"finished_at", iso8601_utc(now_unix_ms())},
           {"axes", json::array()},
           {"result_available", false},
+          {"series_id", entry->id},
+          {"iteration", 0},
           {"error",
            {{"code", "requeue_failed"},
             {"message", std::string("could not re-queue after a restart: ") + error.what()}}}};
@@ -179,7 +177,8 @@ int JobManager::retry_after_locked() const {
   return static_cast<int>(std::clamp(std::ceil(seconds), 1.0, 60.0));
 }
 
-SubmitOutcome JobManager::submit(const json& body, const json& plants, CompensationJob job) {
+SubmitOutcome JobManager::submit(const json& body, const json& plants, CompensationJob job,
+                                 json extra) {
   std::unique_lock lock(mutex_);
   if (!accepting_) {
     return {.kind = SubmitOutcome::Kind::kShuttingDown, .retry_after_s = retry_after_locked()};
@@ -196,11 +195,19 @@ SubmitOutcome JobManager::submit(const json& body, const json& plants, Compensat
 
   for (const AxisJob& axis : job.axes) entry->axis_names.push_back(axis.name);
   entry->job = std::make_shared<const CompensationJob>(std::move(job));
-  const json record = {{"id", entry->id},
-                       {"created_ms", entry->created_ms},
-                       {"created_at", iso8601_utc(entry->created_ms)},
-                       {"job", body},
-                       {"plants", plants}};
+  json annotations = extra.value("annotations", json::object());
+  if (!annotations.contains("series_id")) {
+    annotations["series_id"] = entry->id;  // a job that learns from none starts a series
+    annotations["iteration"] = 0;
+  }
+  entry->annotations = annotations;
+  json record = std::move(extra);
+  record["id"] = entry->id;
+  record["created_ms"] = entry->created_ms;
+  record["created_at"] = iso8601_utc(entry->created_ms);
+  record["job"] = body;
+  record["plants"] = plants;
+  record["annotations"] = std::move(annotations);
   try {
     store_.put_job(entry->id, record);  // durable before the client hears "accepted"
   } catch (...) {
@@ -265,9 +272,11 @@ void JobManager::run(const std::shared_ptr<Entry>& entry) {
                   {"started_at", iso8601_utc(entry->started_ms)},
                   {"finished_at", iso8601_utc(now_unix_ms())}};
   if (entry->job) outcome["limits"] = limits_json(entry->job->limits);
+  const auto annotate = [&](json& view) { annotate_view(view, entry->annotations); };
   if (entry->cancel_requested) {
     outcome["progress"] = entry->progress.load();
     outcome["axes"] = axes_names_json(entry->axis_names);
+    annotate(outcome);
     finish(entry, JobStatus::kCancelled, std::move(outcome), nullptr);
     return;
   }
@@ -275,14 +284,23 @@ void JobManager::run(const std::shared_ptr<Entry>& entry) {
     outcome["progress"] = 1.0;
     outcome["axes"] = axes_names_json(entry->axis_names);
     outcome["error"] = {{"code", "solver_error"}, {"message", failure}};
+    annotate(outcome);
     finish(entry, JobStatus::kFailed, std::move(outcome), nullptr);
     return;
   }
-  auto result_json = std::make_shared<const json>(codec::result_to_json(
-      *result, entry->id, {.include_desired = true, .include_uncompensated_output = true}));
+  json annotated = codec::result_to_json(
+      *result, entry->id, {.include_desired = true, .include_uncompensated_output = true});
+  annotate_result(annotated, entry->annotations);
+  auto result_json = std::make_shared<const json>(std::move(annotated));
   const JobStatus status = result->succeeded() ? JobStatus::kSucceeded : JobStatus::kFailed;
   outcome["progress"] = 1.0;
   outcome["axes"] = summary_axes(*result);
+  annotate(outcome);
+  // The series view shows each iteration's learning figures without loading results.
+  for (std::size_t a = 0; a < outcome["axes"].size() && a < result_json->at("axes").size(); ++a) {
+    const json& axis = result_json->at("axes")[a];
+    if (axis.contains("learning")) outcome["axes"][a]["learning"] = axis.at("learning");
+  }
   if (result_json->contains("contour")) outcome["contour"] = result_json->at("contour");
   outcome["solver"] = {{"status", result_json->at("solver").at("status")},
                        {"iterations", result->solver.iterations},
@@ -352,7 +370,16 @@ json JobManager::view_locked(const Entry& entry) const {
                                        [&](const auto& queued) { return queued.get() == &entry; });
     view["queue_position"] = std::distance(queue_.begin(), position);
   }
+  annotate_view(view, entry.annotations);
   return view;
+}
+
+std::optional<json> JobManager::record(const std::string& id) const {
+  {
+    const std::lock_guard lock(mutex_);
+    if (entries_.find(id) == entries_.end()) return std::nullopt;
+  }
+  return store_.load_job(id);
 }
 
 std::optional<json> JobManager::view(const std::string& id) const {
@@ -398,6 +425,7 @@ CancelOutcome JobManager::cancel(const std::string& id) {
                   {"finished_at", iso8601_utc(now_unix_ms())},
                   {"progress", 0.0},
                   {"axes", axes_names_json(entry->axis_names)}};
+  annotate_view(outcome, entry->annotations);
   finish(entry, JobStatus::kCancelled, std::move(outcome), nullptr);
   return CancelOutcome::kCancelled;
 }

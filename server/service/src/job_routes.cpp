@@ -3,6 +3,7 @@
 
 #include "quell/codec/json_codec.hpp"
 #include "quell/error.hpp"
+#include "quell/service/job_record.hpp"
 #include "routes.hpp"
 
 namespace quell::service::routes {
@@ -31,13 +32,39 @@ HttpResponse post_job(const Context& context, const HttpRequest& request) {
 }
 
 HttpResponse submit_job(const Context& context, const json& body) {
-  // Remember which stored plants the job used: the job record keeps a copy of them.
-  std::map<std::string, json> used_plants;
-  const codec::PlantResolver resolve = [&](const std::string& id) -> std::optional<PlantModel> {
-    const auto entry = context.plants.find(id);
-    if (!entry) return std::nullopt;
-    used_plants[id] = codec::plant_to_json(entry->record);
-    return entry->record.model;
+  if (body.is_object() && body.contains("learn_from")) return submit_learning_job(context, body);
+  return queue_job(context, body, {});
+}
+
+HttpResponse queue_job(const Context& context, const json& body, QueuedJobExtras extras) {
+  // Remember which stored plants (and versions) the job used: the record keeps copies.
+  std::map<std::string, json> used_plants;                   // id -> C1 of the newest version used
+  std::map<std::string, std::map<int, json>> used_versions;  // id -> version -> C1
+  std::map<std::string, int> newest_seen;  // one "newest" per id for the whole job
+  const json no_copies = json::object();
+  const json& copies = extras.plant_copies.is_object() ? extras.plant_copies : no_copies;
+  const codec::VersionedPlantResolver resolve =
+      [&](const codec::PlantReference& reference) -> std::optional<PlantModel> {
+    const std::string& id = reference.id;
+    if (const auto entry = context.plants.find(id)) {
+      const int number = reference.version
+                             ? *reference.version
+                             : newest_seen.try_emplace(id, entry->newest_version()).first->second;
+      const auto version = entry->version(number);
+      if (!version) return std::nullopt;
+      used_versions[id][number] =
+          codec::plant_to_json({.name = entry->record.name, .model = version->model});
+      used_plants[id] = used_versions[id].rbegin()->second;  // the newest version used
+      return version->model;
+    }
+    // A source job's copies (learn_from): its plant may have been deleted since.
+    const std::string version = std::to_string(reference.version.value_or(0));
+    if (reference.version && copies.contains(id) && copies.at(id).contains(version)) {
+      used_versions[id][*reference.version] = copies.at(id).at(version);
+      used_plants[id] = used_versions[id].rbegin()->second;
+      return codec::plant_from_json(copies.at(id).at(version)).model;
+    }
+    return std::nullopt;
   };
   CompensationJob job;
   try {
@@ -57,9 +84,46 @@ HttpResponse submit_job(const Context& context, const json& body) {
                                 "at most " + std::to_string(max_samples) + " per axis");
     }
   }
+  json record_extra = json::object();
+  if (extras.learning.is_array()) {
+    try {
+      for (std::size_t a = 0; a < job.axes.size() && a < extras.learning.size(); ++a) {
+        if (!extras.learning[a].is_null()) {
+          job.axes[a].learning = learning_step_from_json(extras.learning[a]);
+        }
+      }
+      quell::validate(job);
+    } catch (const InvalidInput& invalid_step) {
+      return invalid("invalid_field", invalid_step);
+    }
+    record_extra["learning"] = std::move(extras.learning);
+  }
+  // Pin the version of every stored plant in the stored body, so that a restart re-runs the
+  // job on the same models; the annotations say which version each axis used.
+  json stored_body = body;
+  json annotations = extras.annotations.is_object() ? extras.annotations : json::object();
+  if (!annotations.contains("axes")) annotations["axes"] = json::array();
+  for (std::size_t a = 0; a < stored_body["axes"].size(); ++a) {
+    while (annotations["axes"].size() <= a) annotations["axes"].push_back(json::object());
+    json& axis = stored_body["axes"][a];
+    if (!axis.contains("plant_id") || !axis["plant_id"].is_string()) continue;
+    const std::string id = axis["plant_id"].get<std::string>();
+    const int version =
+        axis.contains("plant_version") ? axis["plant_version"].get<int>() : newest_seen.at(id);
+    axis["plant_version"] = version;
+    annotations["axes"][a]["plant"] = {{"id", id}, {"version", version}};
+  }
   json plants = json::object();
   for (auto& [id, plant] : used_plants) plants[id] = std::move(plant);
-  const SubmitOutcome outcome = context.jobs.submit(body, plants, std::move(job));
+  json versions = json::object();
+  for (auto& [id, by_version] : used_versions) {
+    for (auto& [number, plant] : by_version)
+      versions[id][std::to_string(number)] = std::move(plant);
+  }
+  record_extra["plant_versions"] = std::move(versions);
+  record_extra["annotations"] = std::move(annotations);
+  const SubmitOutcome outcome =
+      context.jobs.submit(stored_body, plants, std::move(job), std::move(record_extra));
   if (outcome.kind != SubmitOutcome::Kind::kAccepted) return queue_refusal(outcome);
   HttpResponse response = json_response(202, outcome.view);
   response.headers.emplace_back("Location", "/api/v1/jobs/" + outcome.id);

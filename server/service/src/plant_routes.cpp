@@ -180,6 +180,34 @@ HttpResponse get_plant(const Context& context, const std::string& id) {
   return json_response(200, entry->detail_json());
 }
 
+HttpResponse list_plant_versions(const Context& context, const std::string& id) {
+  const auto entry = context.plants.find(id);
+  if (!entry) return not_found("plant", id);
+  json versions = json::array();
+  for (const auto& version : entry->versions) versions.push_back(version->version_json);
+  return json_response(200, {{"id", id}, {"versions", std::move(versions)}});
+}
+
+HttpResponse get_plant_version(const Context& context, const std::string& id,
+                               const std::string& version) {
+  const auto entry = context.plants.find(id);
+  if (!entry) return not_found("plant", id);
+  int number = 0;
+  const auto [end, parse_error] =
+      std::from_chars(version.data(), version.data() + version.size(), number);
+  const auto found = parse_error == std::errc{} && end == version.data() + version.size()
+                         ? entry->version(number)
+                         : nullptr;
+  if (!found) {
+    return error_response(404, "not_found", "",
+                          "plant '" + id + "' has no version '" + version + "' (versions 1 to " +
+                              std::to_string(entry->newest_version()) + ")");
+  }
+  json body = found->version_json;
+  body["id"] = id;
+  return json_response(200, body);
+}
+
 HttpResponse delete_plant(const Context& context, const std::string& id) {
   // Jobs already accepted keep a copy of their plants, so removing one never breaks them.
   if (!context.plants.remove(id)) return not_found("plant", id);

@@ -60,6 +60,7 @@ Service::Service(ServiceConfig config, SolveFunction solve)
       started_(std::chrono::steady_clock::now()),
       store_(config_.data_dir, config_.fsync),
       plants_(store_),
+      measurements_(store_),
       jobs_(store_, metrics_,
             {.workers = config_.workers,
              .queue_capacity = config_.queue_capacity,
@@ -70,6 +71,8 @@ Service::Service(ServiceConfig config, SolveFunction solve)
 std::vector<std::string> Service::start() {
   store::LoadedState state = store_.load();
   plants_.restore(state.plants, state.warnings);
+  plants_.restore_versions(state.plant_versions, state.warnings);
+  measurements_.restore(state.measurements, state.warnings);
   jobs_.restore(state.outcomes, state.pending, state.warnings);
   jobs_.start();
   return std::move(state.warnings);
@@ -109,7 +112,7 @@ HttpResponse Service::handle(const HttpRequest& request) {
 
 HttpResponse Service::submit_job(const nlohmann::json& body) {
   try {
-    const routes::Context context{config_, plants_, jobs_};
+    const routes::Context context{config_, plants_, jobs_, measurements_};
     return routes::submit_job(context, body);
   } catch (const std::exception& error) {
     log_line("error", {{"event", "submit_failed"}, {"message", error.what()}});
@@ -126,7 +129,7 @@ HttpResponse Service::route(const HttpRequest& request) {
   }
   const std::vector<std::string>& s = target.segments;
   const std::string& method = request.method;
-  const routes::Context context{config_, plants_, jobs_};
+  const routes::Context context{config_, plants_, jobs_, measurements_};
 
   auto health = [&] {
     const JobGauges gauges = jobs_.gauges();
@@ -178,6 +181,20 @@ HttpResponse Service::route(const HttpRequest& request) {
     match = {"/api/v1/plants/{id}", {"GET", "DELETE"}};
   } else if (n == 3 && r[0] == "plants" && r[2] == "frequency_response") {
     match = {"/api/v1/plants/{id}/frequency_response", {"GET"}};
+  } else if (n == 3 && r[0] == "plants" && r[2] == "versions") {
+    match = {"/api/v1/plants/{id}/versions", {"GET"}};
+  } else if (n == 4 && r[0] == "plants" && r[2] == "versions") {
+    match = {"/api/v1/plants/{id}/versions/{version}", {"GET"}};
+  } else if (n == 3 && r[0] == "jobs" && r[2] == "measurements") {
+    match = {"/api/v1/jobs/{id}/measurements", {"GET", "POST"}};
+  } else if (n == 4 && r[0] == "jobs" && r[2] == "measurements") {
+    match = {"/api/v1/jobs/{id}/measurements/{mid}", {"GET"}};
+  } else if (n == 5 && r[0] == "jobs" && r[2] == "measurements" && r[4] == "plot") {
+    match = {"/api/v1/jobs/{id}/measurements/{mid}/plot", {"GET"}};
+  } else if (n == 1 && r[0] == "series") {
+    match = {"/api/v1/series", {"GET"}};
+  } else if (n == 2 && r[0] == "series") {
+    match = {"/api/v1/series/{id}", {"GET"}};
   } else if (n == 1 && r[0] == "jobs") {
     match = {"/api/v1/jobs", {"GET", "POST"}};
   } else if (n == 2 && r[0] == "jobs") {
@@ -210,14 +227,15 @@ HttpResponse Service::route(const HttpRequest& request) {
       }
     }
     if (method == "POST") {
-      // POST /plants also takes a measured FRF as CSV text.
-      const bool csv_allowed = match.route == "/api/v1/plants";
+      // POST /plants also takes a measured FRF as CSV text, measurements a CSV table.
+      const bool csv_allowed =
+          match.route == "/api/v1/plants" || match.route == "/api/v1/jobs/{id}/measurements";
       if (!is_json_media_type(request.header("content-type")) &&
           !(csv_allowed && routes::is_csv_media_type(request.header("content-type")))) {
         return error_response(415, "unsupported_media_type", "",
                               csv_allowed
                                   ? "the body must be JSON (Content-Type: "
-                                    "application/json) or an FRF as text/csv"
+                                    "application/json) or text/csv"
                                   : "the body must be JSON (Content-Type: application/json)");
       }
       if (request.body.size() > config_.limits.max_body_bytes) {
@@ -228,7 +246,13 @@ HttpResponse Service::route(const HttpRequest& request) {
     }
     // Ids name files on disk: anything but [A-Za-z0-9_-] cannot exist, so it is simply 404.
     if (n >= 2 && !store::Store::is_safe_id(r[1])) {
-      return routes::not_found(r[0] == "plants" ? "plant" : "job", r[1]);
+      return routes::not_found(r[0] == "plants"   ? "plant"
+                               : r[0] == "series" ? "series"
+                                                  : "job",
+                               r[1]);
+    }
+    if (n >= 4 && r[2] == "measurements" && !store::Store::is_safe_id(r[3])) {
+      return routes::not_found("measurement", r[3]);
     }
     const std::string& route = match.route;
     if (route == "/api/v1/health") return health();
@@ -244,6 +268,22 @@ HttpResponse Service::route(const HttpRequest& request) {
     if (route == "/api/v1/plants/{id}/frequency_response") {
       return routes::get_frequency_response(context, r[1], target);
     }
+    if (route == "/api/v1/plants/{id}/versions") return routes::list_plant_versions(context, r[1]);
+    if (route == "/api/v1/plants/{id}/versions/{version}") {
+      return routes::get_plant_version(context, r[1], r[3]);
+    }
+    if (route == "/api/v1/jobs/{id}/measurements") {
+      return method == "POST" ? routes::post_measurement(context, r[1], request, target)
+                              : routes::list_measurements(context, r[1]);
+    }
+    if (route == "/api/v1/jobs/{id}/measurements/{mid}") {
+      return routes::get_measurement(context, r[1], r[3]);
+    }
+    if (route == "/api/v1/jobs/{id}/measurements/{mid}/plot") {
+      return routes::get_measurement_plot(context, r[1], r[3], target);
+    }
+    if (route == "/api/v1/series") return routes::list_series(context);
+    if (route == "/api/v1/series/{id}") return routes::get_series(context, r[1]);
     if (route == "/api/v1/jobs") {
       return method == "POST" ? routes::post_job(context, request)
                               : routes::list_jobs(context, target);

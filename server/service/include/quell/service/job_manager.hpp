@@ -69,8 +69,13 @@ class JobManager {
 
   /// Queues a validated job. `body` is the C2 JSON as received and `plants` the stored plants
   /// it refers to ({"id": C1}), so that a restart can re-run it even if a plant is deleted.
+  /// `extra` adds members to the stored record (job_record.hpp: plant_versions, learning,
+  /// annotations); annotations without a series make the job the root of its own series.
   SubmitOutcome submit(const nlohmann::json& body, const nlohmann::json& plants,
-                       CompensationJob job);
+                       CompensationJob job, nlohmann::json extra = nlohmann::json::object());
+
+  /// The stored job record (job_record.hpp), or nullopt for an unknown id.
+  std::optional<nlohmann::json> record(const std::string& id) const;
 
   /// {"id", "status", "progress", "created_at", "axes": [{"name", "rms_error"...}], ...}.
   std::optional<nlohmann::json> view(const std::string& id) const;

@@ -9,6 +9,7 @@
 
 #include "quell/service/http_message.hpp"
 #include "quell/service/job_manager.hpp"
+#include "quell/service/measurement_registry.hpp"
 #include "quell/service/metrics.hpp"
 #include "quell/service/plant_registry.hpp"
 #include "quell/service/service_config.hpp"
@@ -59,6 +60,7 @@ class Service {
   store::Store store_;
   ServiceMetrics metrics_;
   PlantRegistry plants_;
+  MeasurementRegistry measurements_;
   JobManager jobs_;
   StaticFiles static_files_;
 };

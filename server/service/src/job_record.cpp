@@ -1,0 +1,103 @@
+#include "quell/service/job_record.hpp"
+
+#include <string>
+#include <vector>
+
+#include "quell/codec/json_codec.hpp"
+#include "quell/error.hpp"
+
+namespace quell::service {
+namespace {
+
+using nlohmann::json;
+
+Eigen::VectorXd vector_from_json(const json& values) {
+  const auto samples = values.get<std::vector<double>>();
+  return Eigen::Map<const Eigen::VectorXd>(samples.data(),
+                                           static_cast<Eigen::Index>(samples.size()));
+}
+
+json vector_to_json(const Eigen::VectorXd& values) {
+  return json(std::vector<double>(values.data(), values.data() + values.size()));
+}
+
+}  // namespace
+
+json learning_step_to_json(const LearningStep& step) {
+  json object = {{"previous_control_points", vector_to_json(step.previous_control_points)},
+                 {"tracking_error", vector_to_json(step.tracking_error)},
+                 {"noise_rms", step.noise_rms}};
+  if (step.gain) object["gain"] = *step.gain;
+  if (step.regularization) object["regularization"] = *step.regularization;
+  return object;
+}
+
+LearningStep learning_step_from_json(const json& object) {
+  LearningStep step;
+  step.previous_control_points = vector_from_json(object.at("previous_control_points"));
+  step.tracking_error = vector_from_json(object.at("tracking_error"));
+  step.noise_rms = object.value("noise_rms", 0.0);
+  if (object.contains("gain")) step.gain = object.at("gain").get<double>();
+  if (object.contains("regularization")) {
+    step.regularization = object.at("regularization").get<double>();
+  }
+  return step;
+}
+
+CompensationJob job_from_record(const json& record) {
+  static const json kNone = json::object();
+  const json& plants = record.contains("plants") ? record.at("plants") : kNone;
+  const json& versions = record.contains("plant_versions") ? record.at("plant_versions") : kNone;
+  // The copies the record keeps: a deleted or refined plant never changes a queued job.
+  const codec::VersionedPlantResolver resolve =
+      [&](const codec::PlantReference& reference) -> std::optional<PlantModel> {
+    if (reference.version) {
+      const std::string version = std::to_string(*reference.version);
+      if (versions.contains(reference.id) && versions.at(reference.id).contains(version)) {
+        return codec::plant_from_json(versions.at(reference.id).at(version)).model;
+      }
+    }
+    if (!plants.contains(reference.id)) return std::nullopt;
+    return codec::plant_from_json(plants.at(reference.id)).model;
+  };
+  CompensationJob job = codec::job_from_json(record.at("job"), resolve);
+  if (record.contains("learning")) {
+    const json& steps = record.at("learning");
+    for (std::size_t a = 0; a < job.axes.size() && a < steps.size(); ++a) {
+      if (!steps[a].is_null()) job.axes[a].learning = learning_step_from_json(steps[a]);
+    }
+    quell::validate(job);
+  }
+  return job;
+}
+
+void annotate_view(json& view, const json& annotations) {
+  if (!annotations.is_object()) return;
+  for (const char* key : {"series_id", "iteration", "learn_from"}) {
+    if (annotations.contains(key)) view[key] = annotations.at(key);
+  }
+  if (!annotations.contains("axes") || !view.contains("axes")) return;
+  const json& axes = annotations.at("axes");
+  for (std::size_t a = 0; a < axes.size() && a < view["axes"].size(); ++a) {
+    if (axes[a].contains("plant")) view["axes"][a]["plant"] = axes[a].at("plant");
+  }
+}
+
+void annotate_result(json& result, const json& annotations) {
+  if (!annotations.is_object()) return;
+  for (const char* key : {"series_id", "learn_from"}) {
+    if (annotations.contains(key)) result[key] = annotations.at(key);
+  }
+  if (!annotations.contains("axes") || !result.contains("axes")) return;
+  const json& axes = annotations.at("axes");
+  for (std::size_t a = 0; a < axes.size() && a < result["axes"].size(); ++a) {
+    json& axis = result["axes"][a];
+    if (axes[a].contains("plant")) axis["plant"] = axes[a].at("plant");
+    if (axes[a].contains("learning")) {
+      if (!axis.contains("learning")) axis["learning"] = json::object();
+      for (const auto& [key, value] : axes[a].at("learning").items()) axis["learning"][key] = value;
+    }
+  }
+}
+
+}  // namespace quell::service
