@@ -27,8 +27,10 @@ add_executable(quell_integration_tests
   security_test.cpp
   schema_test.cpp
   plants_identify_test.cpp
+  learning_api_test.cpp
   harness_test.cpp)
-target_link_libraries(quell_integration_tests PRIVATE quell_test_server GTest::gmock
+# quell::core: learning_api_test simulates the "true" machine (discretize_zoh, simulate).
+target_link_libraries(quell_integration_tests PRIVATE quell_test_server quell::core GTest::gmock
   GTest::gtest_main quell_warnings)
 target_compile_definitions(quell_integration_tests PRIVATE
   QUELL_CRASHING_PARENT_PATH="$<TARGET_FILE:quell_crashing_parent>")

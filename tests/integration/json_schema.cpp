@@ -23,9 +23,18 @@ class Validator {
       if (kAnnotations.count(keyword) != 0) continue;
       if (keyword == "$ref") {
         const std::string ref = argument.get<std::string>();
+        const std::size_t hash = ref.find('#');
+        // "other.schema.json#/$defs/x": a definition of another file, rooted in that file.
+        const auto defined_in = hash == std::string::npos || hash == 0
+                                    ? files_.end()
+                                    : files_.find(ref.substr(0, hash));
         if (const auto file = files_.find(ref); file != files_.end()) {
           Validator other(file->second, files_);  // its own "#/$defs" apply inside it
           other.check(file->second, value, path);
+          errors.insert(errors.end(), other.errors.begin(), other.errors.end());
+        } else if (defined_in != files_.end()) {
+          Validator other(defined_in->second, files_);
+          other.check(other.resolve(ref.substr(hash)), value, path);
           errors.insert(errors.end(), other.errors.begin(), other.errors.end());
         } else {
           check(resolve(ref), value, path);

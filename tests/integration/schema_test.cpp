@@ -82,6 +82,42 @@ TEST(SchemaTest, ServerResponsesMatchPlantAndResultSchemas) {
   }
 }
 
+// C7: the request and every measurement response, for a job measured exactly as predicted.
+TEST(SchemaTest, ServerResponsesMatchMeasurementSchema) {
+  TempDir dir;
+  ServerProcess server(dir.path() / "data");
+  ASSERT_TRUE(server.started()) << server.banner();
+  const json files_schema = schema("measurement.schema.json");
+  const SchemaFiles files{{"measurement.schema.json", files_schema},
+                          {"plant.schema.json", schema("plant.schema.json")}};
+  const auto check = [&](const std::string& definition, const json& value) {
+    const json wrapper = {
+        {"$ref", "measurement.schema.json" + (definition.empty() ? "" : "#/$defs/" + definition)}};
+    const auto errors = validate_schema(wrapper, value, files);
+    EXPECT_THAT(errors, IsEmpty()) << definition << "\n" << joined(errors);
+  };
+  const std::string id = json::parse(server.post("/api/v1/jobs", tiny_job().dump()).body)["id"];
+  ASSERT_EQ(server.wait_for_job(id)["status"], "succeeded");
+  const json result = json::parse(server.get("/api/v1/jobs/" + id + "/result").body);
+  const json body = {
+      {"sample_time_s", result["sample_time_s"]},
+      {"axes", {{{"name", "x"}, {"output", result["axes"][0]["predicted_output"]}}}}};
+  check("", body);
+  const std::string base = "/api/v1/jobs/" + id + "/measurements";
+  const auto created = server.post(base, body.dump());
+  ASSERT_EQ(created.status, 201) << created.body;
+  check("record", json::parse(created.body));
+  check("list", json::parse(server.get(base).body));
+  const std::string mid = json::parse(created.body)["id"];
+  check("record", json::parse(server.get(base + "/" + mid).body));
+  check("plot", json::parse(server.get(base + "/" + mid + "/plot?max_points=50").body));
+  // An invalid body is refused by the schema too.
+  json bad = body;
+  bad["axes"][0]["quantity"] = "velocity";
+  const json wrapper = {{"$ref", "measurement.schema.json"}};
+  EXPECT_THAT(validate_schema(wrapper, bad, files), ::testing::Not(IsEmpty()));
+}
+
 }  // namespace
 }  // namespace quell::testing
 
@@ -94,11 +130,14 @@ TEST(SchemaTest, OpenApiNamesEveryRoute) {
   for (const char* path :
        {"\n  /plants:", "\n  /plants/{id}:", "\n  /plants/{id}/frequency_response:", "\n  /jobs:",
         "\n  /jobs/{id}:", "\n  /jobs/{id}/result:", "\n  /jobs/{id}/plot/{series}:",
-        "\n  /health:", "\n  /metrics:"}) {
+        "\n  /health:", "\n  /metrics:", "\n  /plants/{id}/versions:",
+        "\n  /plants/{id}/versions/{version}:", "\n  /jobs/{id}/measurements:",
+        "\n  /jobs/{id}/measurements/{mid}:", "\n  /jobs/{id}/measurements/{mid}/plot:",
+        "\n  /series:", "\n  /series/{id}:"}) {
     EXPECT_NE(openapi.find(path), std::string::npos) << path;
   }
-  for (const char* schema :
-       {"schemas/plant.schema.json", "schemas/job.schema.json", "schemas/result.schema.json"}) {
+  for (const char* schema : {"schemas/plant.schema.json", "schemas/job.schema.json",
+                             "schemas/result.schema.json", "schemas/measurement.schema.json"}) {
     EXPECT_NE(openapi.find(schema), std::string::npos) << schema;
   }
 }
