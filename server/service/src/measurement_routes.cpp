@@ -83,6 +83,14 @@ HttpResponse post_measurement(const Context& context, const std::string& job_id,
       update["message"] = "plant '" + *axis.plant_id + "' was deleted: no version stored";
     }
   }
+  // A kept model names the plant it was checked against, without a new version.
+  for (std::size_t a = 0; a < job->axes.size(); ++a) {
+    json& update = record["axes"][a]["model_update"];
+    if (job->axes[a].plant_id && update.value("status", "") == "kept") {
+      update["plant_id"] = *job->axes[a].plant_id;
+      update["from_version"] = job->axes[a].plant_version;
+    }
+  }
   json stored = {{"id", id},
                  {"job_id", job_id},
                  {"created_at", iso8601_utc(created_ms)},
