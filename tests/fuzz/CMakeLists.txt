@@ -6,7 +6,7 @@
 #   debug-asan), the target linked with libFuzzer and fuzzed for QUELL_FUZZ_SECONDS (run.sh),
 #   label libfuzzer.
 set(QUELL_FUZZ_SECONDS 20 CACHE STRING "Seconds each libFuzzer target runs in ctest")
-set(QUELL_FUZZ_TARGETS job plant frf_csv shortest_double)
+set(QUELL_FUZZ_TARGETS job plant frf_csv shortest_double measurement)
 
 foreach(name ${QUELL_FUZZ_TARGETS})
   add_executable(quell_fuzz_replay_${name} fuzz_${name}.cpp replay_main.cpp)
