@@ -550,5 +550,48 @@ TEST_F(LearningApiTest, LearnFromImprovesTrackingOnTheTrueMachine) {
   EXPECT_EQ(body_of(server.get("/api/v1/jobs/" + next))["iteration"], 1);
 }
 
+// An acceleration measurement has no measured position: no measured tracking error, the plot
+// is in accelerations, and a learn_from job says where its e_k came from. Without
+// update_model the next job keeps the source's stored plant version.
+TEST_F(LearningApiTest, AccelerationMeasurementAndLearnFromWithoutModelUpdate) {
+  ServerProcess server(dir_.path() / "data");
+  ASSERT_TRUE(server.started());
+  json job = tiny_job();
+  const ModalModel truth = true_plant(job["axes"][0]["plant"]["model"]);
+  const std::string plant_id =
+      body_of(server.post("/api/v1/plants", job["axes"][0]["plant"].dump()))["id"];
+  job["axes"][0].erase("plant");
+  job["axes"][0]["plant_id"] = plant_id;
+  const std::string source = run_job(server, job);
+  const json result = full_result(server, source);
+  const double ts = result["sample_time_s"].get<double>();
+  const std::vector<double> position =
+      run_machine(truth, numbers(result["axes"][0]["command"]), ts);
+  std::vector<double> acceleration(position.size(), 0.0);
+  for (std::size_t k = 1; k + 1 < position.size(); ++k) {
+    acceleration[k] = (position[k + 1] - 2 * position[k] + position[k - 1]) / (ts * ts);
+  }
+  const json body = {
+      {"sample_time_s", ts},
+      {"delay_samples", 0},
+      {"axes", {{{"name", "x"}, {"quantity", "acceleration"}, {"output", acceleration}}}}};
+  const auto created = server.post("/api/v1/jobs/" + source + "/measurements", body.dump());
+  ASSERT_EQ(created.status, 201) << created.body;
+  const json record = body_of(created);
+  EXPECT_EQ(record["axes"][0]["quantity"], "acceleration");
+  EXPECT_FALSE(record["axes"][0].contains("measured"));
+  const json plot = body_of(server.get("/api/v1/jobs/" + source + "/measurements/" +
+                                       record["id"].get<std::string>() + "/plot"));
+  EXPECT_EQ(plot["axes"][0]["quantity"], "acceleration");
+
+  const json learn = {{"learn_from", {{"job_id", source}, {"update_model", false}}}};
+  const std::string next = run_job(server, learn);
+  const json plant_ref = {{"id", plant_id}, {"version", 1}};
+  EXPECT_EQ(body_of(server.get("/api/v1/jobs/" + next))["axes"][0]["plant"], plant_ref);
+  const json next_result = full_result(server, next);
+  EXPECT_EQ(next_result["learn_from"]["update_model"], false);
+  EXPECT_THAT(next_result["axes"][0]["learning"].value("message", ""), HasSubstr("acceleration"));
+}
+
 }  // namespace
 }  // namespace quell::testing
