@@ -457,7 +457,9 @@ paths:
 
         Per axis: the job's model predicts the measured quantity from the executed command; one
         delay for the whole measurement (given, or estimated on the first position axis within
-        min(200, samples/4)); with update_plants (default) a modal plant is refined from the run
+        min(200, samples/4): by the cross-correlation, checked by that axis's refinement when
+        its plant is modal - a model error looks like a delay, and a modal model absorbs a
+        latency of a few ms, so give delay_samples when the latency is known); with update_plants (default) a modal plant is refined from the run
         (output-error fit, DC gain kept) and, when the job used a stored plant and the refined
         model predicts better (after.rms < before.rms), stored as its next version. Position
         axes report the measured tracking error desired - aligned measurement (with the refined

@@ -321,33 +321,36 @@ TEST_F(LearningApiTest, JsonAndCsvGiveTheSameRecord) {
   EXPECT_EQ(server.get(list + "/0123456789abcdef").status, 404);
 }
 
-// The measured tracking error is desired - measured output (no delay here): computed the same
-// way in the test from the simulated machine, it must agree.
-TEST_F(LearningApiTest, MeasuredTrackingErrorIsDesiredMinusMeasuredAndDelayIsEstimated) {
+// The measured tracking error is desired - the measured output aligned by the delay: computed
+// the same way in the test from the simulated machine, it must agree. Once with a known delay
+// given, once without delay in the data and none given (estimated).
+TEST_F(LearningApiTest, MeasuredTrackingErrorIsDesiredMinusAlignedMeasurement) {
   ServerProcess server(dir_.path() / "data");
   ASSERT_TRUE(server.started());
   const json job = seed_small_job();
   const std::string id = run_job(server, job);
   const json result = full_result(server, id);
-  const long delay = 3;
-  const json body = measurement_of(result, truths_of(job), delay);
-  const auto created = server.post("/api/v1/jobs/" + id + "/measurements", body.dump());
-  ASSERT_EQ(created.status, 201) << created.body;
-  const json record = body_of(created);
-  EXPECT_EQ(record["delay"]["samples"], delay);
-  EXPECT_EQ(record["delay"]["estimated"], true);
-  for (std::size_t a = 0; a < 2; ++a) {
-    // Undelayed truth over the samples before the record's end (the last `delay` samples are
-    // the model's fill-in, a small part of the RMS).
-    const std::vector<double> desired = numbers(result["axes"][a]["desired"]);
-    const std::vector<double> truth =
-        run_machine(truths_of(job)[a], numbers(result["axes"][a]["command"]), 0.001);
-    const double expected = rms_difference(desired, truth);
-    EXPECT_NEAR(record["axes"][a]["measured"]["rms_error"].get<double>(), expected, 0.05 * expected)
-        << a;
-    EXPECT_NEAR(record["axes"][a]["predicted"]["rms_error"].get<double>(),
-                rms_difference(desired, numbers(result["axes"][a]["predicted_output"])), 1e-12);
-    EXPECT_EQ(record["axes"][a]["model_update"]["status"], "refined") << record.dump();
+  for (const long delay : {3L, 0L}) {
+    json body = measurement_of(result, truths_of(job), delay);
+    if (delay > 0) body["delay_samples"] = delay;
+    const auto created = server.post("/api/v1/jobs/" + id + "/measurements", body.dump());
+    ASSERT_EQ(created.status, 201) << created.body;
+    const json record = body_of(created);
+    EXPECT_EQ(record["delay"]["estimated"], delay == 0);
+    EXPECT_EQ(record["delay"]["samples"], delay) << record["delay"].dump();
+    for (std::size_t a = 0; a < 2; ++a) {
+      // The undelayed truth (the last `delay` samples are the model's fill-in: a small part).
+      const std::vector<double> desired = numbers(result["axes"][a]["desired"]);
+      const std::vector<double> truth =
+          run_machine(truths_of(job)[a], numbers(result["axes"][a]["command"]), 0.001);
+      const double expected = rms_difference(desired, truth);
+      EXPECT_NEAR(record["axes"][a]["measured"]["rms_error"].get<double>(), expected,
+                  0.05 * expected)
+          << a;
+      EXPECT_NEAR(record["axes"][a]["predicted"]["rms_error"].get<double>(),
+                  rms_difference(desired, numbers(result["axes"][a]["predicted_output"])), 1e-12);
+      EXPECT_EQ(record["axes"][a]["model_update"]["status"], "refined") << record.dump();
+    }
   }
 }
 
@@ -470,8 +473,10 @@ TEST_F(LearningApiTest, LearnFromImprovesTrackingOnTheTrueMachine) {
   ASSERT_EQ(unknown.status, 400);
   EXPECT_EQ(body_of(unknown)["error"]["field"], "learn_from.job_id");
 
-  const auto measured = server.post("/api/v1/jobs/" + source + "/measurements",
-                                    measurement_of(source_result, truths, 2).dump());
+  // The latency of the measurement chain is known (2 samples): given, as the API advises.
+  json run = measurement_of(source_result, truths, 2);
+  run["delay_samples"] = 2;
+  const auto measured = server.post("/api/v1/jobs/" + source + "/measurements", run.dump());
   ASSERT_EQ(measured.status, 201) << measured.body;
   const std::string mid = body_of(measured)["id"];
 

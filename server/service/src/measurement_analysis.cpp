@@ -183,9 +183,23 @@ MeasurementAnalysis analyze_measurement(const codec::MeasurementInput& input,
   const Eigen::VectorXd& reference_output = input.axes[order[reference]].output;
   DelayEstimate delay;
   const bool estimated = !input.delay_samples;
-  if (estimated) {
-    const long samples = static_cast<long>(reference_output.size());
-    delay = estimate_delay(predicted[reference], reference_output, std::min(200L, samples / 4));
+  const long max_delay = std::min(200L, static_cast<long>(reference_output.size()) / 4);
+  // A model error looks like a delay to the cross-correlation alone; refine_modal_model checks
+  // the correlation's delay by the fit and keeps it only where the fit needs it. So with a
+  // modal reference axis to refine, its refinement decides the one delay of the measurement.
+  std::optional<ModelRefinement> reference_refinement;
+  long correlated_delay = 0;
+  const auto* reference_modal = std::get_if<ModalModel>(&job.axes[reference].plant);
+  if (estimated && input.update_plants && reference_modal) {
+    const codec::MeasuredAxis& measured = input.axes[order[reference]];
+    reference_refinement = refine_modal_model(
+        *reference_modal, commands[reference], measured.output, ts,
+        {.quantity = measured.quantity, .keep_dc_gain = true, .max_delay_samples = max_delay});
+    delay = reference_refinement->delay;
+    correlated_delay = reference_refinement->correlated_delay_samples;
+  } else if (estimated) {
+    delay = estimate_delay(predicted[reference], reference_output, max_delay);
+    correlated_delay = delay.samples;
   } else {
     delay.samples = *input.delay_samples;
     delay.correlation =
@@ -210,9 +224,13 @@ MeasurementAnalysis analyze_measurement(const codec::MeasurementInput& input,
           {"status", "skipped"},
           {"message", "model refinement needs a modal plant (C1 model.type \"modal\")"}};
     } else {
-      const ModelRefinement refinement = refine_modal_model(
-          *modal, commands[a], measured.output, ts,
-          {.quantity = measured.quantity, .keep_dc_gain = true, .delay_samples = delay.samples});
+      const ModelRefinement refinement =
+          a == reference && reference_refinement
+              ? *reference_refinement
+              : refine_modal_model(*modal, commands[a], measured.output, ts,
+                                   {.quantity = measured.quantity,
+                                    .keep_dc_gain = true,
+                                    .delay_samples = delay.samples});
       const bool better = refinement.after.rms < refinement.before.rms;
       json update = {{"status", better ? "refined" : "kept"},
                      {"model", codec::plant_model_to_json(PlantModel(refinement.model))},
@@ -239,13 +257,14 @@ MeasurementAnalysis analyze_measurement(const codec::MeasurementInput& input,
     if (measured.command) out["command"] = std_vector(*measured.command);
     record_axes.push_back(std::move(out));
   }
-  analysis.record = {
-      {"sample_time_s", ts},
-      {"samples", job.axes.empty() ? 0 : job.axes.front().command.size()},
-      {"delay",
-       {{"samples", delay.samples}, {"estimated", estimated}, {"correlation", delay.correlation}}},
-      {"update_plants", input.update_plants},
-      {"axes", std::move(record_axes)}};
+  json delay_json = {
+      {"samples", delay.samples}, {"estimated", estimated}, {"correlation", delay.correlation}};
+  if (estimated) delay_json["correlated_samples"] = correlated_delay;
+  analysis.record = {{"sample_time_s", ts},
+                     {"samples", job.axes.empty() ? 0 : job.axes.front().command.size()},
+                     {"delay", delay_json},
+                     {"update_plants", input.update_plants},
+                     {"axes", std::move(record_axes)}};
   return analysis;
 }
 
