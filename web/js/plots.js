@@ -194,9 +194,10 @@ function observeWidth(container, u, height) {
  * markers, markerSize, line, spanGaps}] (markers: a dot per value; line: false for no line;
  * spanGaps: join across null values, for a series sampled on part of a merged x).
  * Options: xLabel, yLabel, height, group (PlotGroup), limits [{value, label}], log (log x),
- * logY (log y), yRange [min, max] fixed.
+ * logY (log y), yRange [min, max] fixed, xRange [min, max] fixed, integerX (ticks only at
+ * whole numbers, e.g. iterations).
  */
-export function linePlot(container, { x, series, xLabel = 't [s]', yLabel = '', height = 220, group = null, limits = [], log = false, logY = false, yRange = null, xFormat = null }) {
+export function linePlot(container, { x, series, xLabel = 't [s]', yLabel = '', height = 220, group = null, limits = [], log = false, logY = false, yRange = null, xRange = null, integerX = false, xFormat = null }) {
   container.replaceChildren();
   const width = Math.max(200, Math.floor(container.clientWidth || 600));
   const limitValues = limits.map((l) => l.value).filter(Number.isFinite);
@@ -214,7 +215,7 @@ export function linePlot(container, { x, series, xLabel = 't [s]', yLabel = '', 
   const opts = {
     width,
     height,
-    scales: { x: { time: false, ...(log ? { distr: 3, log: 10, range: (u, min, max) => [min, max] } : {}) }, y: yScale },
+    scales: { x: { time: false, ...(log ? { distr: 3, log: 10, range: (u, min, max) => [min, max] } : {}), ...(xRange ? { range: () => xRange } : {}) }, y: yScale },
     series: [
       { label: xLabel, value: (u, v) => (v === null ? '—' : xFormat ? xFormat(v) : num(v, 5)) },
       ...series.map((s, i) => ({
@@ -230,7 +231,8 @@ export function linePlot(container, { x, series, xLabel = 't [s]', yLabel = '', 
       })),
     ],
     axes: [
-      { label: xLabel, labelSize: 18, labelFont: LABEL_FONT, font: AXIS_FONT, grid: GRID, ticks: TICKS, size: 34, values: log ? (u, splits) => splits.map((v) => (Number.isInteger(Math.log10(v)) ? num(v, 3) : '')) : tickValues(4) },
+      { label: xLabel, labelSize: 18, labelFont: LABEL_FONT, font: AXIS_FONT, grid: GRID, ticks: TICKS, size: 34, values: log ? (u, splits) => splits.map((v) => (Number.isInteger(Math.log10(v)) ? num(v, 3) : '')) : tickValues(4),
+        ...(integerX ? { incrs: [1, 2, 5, 10, 20, 50, 100, 200, 500, 1000] } : {}) },
       { label: yLabel, labelSize: 18, labelFont: LABEL_FONT, font: AXIS_FONT, grid: GRID, ticks: TICKS, size: 62, space: 24, values: tickValues(3) },
     ],
     cursor: {
