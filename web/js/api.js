@@ -54,3 +54,13 @@ export function listOf(payload, key) {
   if (payload && Array.isArray(payload.items)) return payload.items;
   return [];
 }
+
+// Names of the stored plants by id (GET /plants), to show "seed-stage-x@2" rather than an id;
+// an empty map when the list cannot be read.
+export async function plantNames() {
+  try {
+    return new Map(listOf(await api.get('/plants'), 'plants').filter((p) => p.name).map((p) => [p.id, p.name]));
+  } catch {
+    return new Map();
+  }
+}
