@@ -4,6 +4,8 @@ import { api, API } from '../api.js';
 import { h, shortId, chip, progressBar, timeAgo, errorBox, num, microns, factorText, isFinished, verdict } from '../format.js';
 import { derivatives, decimateMinMax, solverStatus } from '../model.js';
 import { PlotGroup, linePlot, xyPlot, COLORS } from '../plots.js';
+import { measurementsSection } from './measurements.js';
+import { learningStepPanel } from './learnstep.js';
 
 const MAX_POINTS = 2000;
 const PLOT_SERIES = ['desired', 'command', 'predicted', 'uncompensated', 'error', 'contour', 'velocity', 'acceleration', 'spectrum'];
@@ -58,6 +60,8 @@ function renderHead(head, job, id, refresh) {
     chip(job.status),
     solver ? h('span', { class: 'sub' }, 'solver ', chip(solver)) : null,
     h('span', { class: 'sub', title: job.created_at || '' }, job.created_at ? `created ${timeAgo(job.created_at)}` : ''),
+    job.series_id && job.iteration > 0 ? h('span', { class: 'sub', id: 'job-series' }, `iteration ${job.iteration} of learning series `,
+      h('a', { href: `#/series/${encodeURIComponent(job.series_id)}`, class: 'mono', title: job.series_id }, shortId(job.series_id))) : null,
     h('span', { class: 'spacer' }),
     job.status === 'succeeded' ? h('div', { class: 'toolbar' },
       h('a', { class: 'button', href: resultUrl, download: `quell-${shortId(id)}.json`, id: 'download-json' }, '⤓ Result JSON'),
@@ -156,6 +160,12 @@ async function renderResult(content, job, id, isStopped) {
   content.replaceChildren(metricsTable(result, limits));
   const baselines = baselinesPanel(result);
   if (baselines) content.append(baselines);
+  const learning = learningStepPanel(result);
+  if (learning) content.append(learning);
+  const measurements = measurementsSection(job, result, id);
+  disposables.push(measurements);
+  content.append(measurements.el, measurements.overlay);
+  measurements.start();
 
   // The XY path (first two axes) with the tracking and contour errors beside it.
   const errorStack = h('div', { class: 'stack' });
