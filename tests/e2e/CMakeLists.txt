@@ -26,3 +26,14 @@ set_tests_properties(e2e.dashboard PROPERTIES
   # One browser and a solver on a 2-core machine: keep other tests off the cores meanwhile.
   RUN_SERIAL TRUE
   ENVIRONMENT "QUELL_BIN=$<TARGET_FILE:quell>;QUELL_WEB_ROOT=${PROJECT_SOURCE_DIR}/web;QUELL_CHROMIUM=${QUELL_CHROMIUM};QUELL_ARTIFACTS=${PROJECT_SOURCE_DIR}/tests/artifacts")
+
+# Issue 16, "learn from the machine": measurements on the job page, the Learning view, and a
+# three-iteration loop driven through the dashboard (tests/e2e/learning.test.mjs).
+add_test(NAME e2e.learning
+         COMMAND ${QUELL_NODE_EXECUTABLE} --test --test-reporter=spec
+                 ${CMAKE_CURRENT_SOURCE_DIR}/learning.test.mjs)
+set_tests_properties(e2e.learning PROPERTIES
+  TIMEOUT 180
+  FIXTURES_REQUIRED quell_web
+  RUN_SERIAL TRUE
+  ENVIRONMENT "QUELL_BIN=$<TARGET_FILE:quell>;QUELL_WEB_ROOT=${PROJECT_SOURCE_DIR}/web;QUELL_CHROMIUM=${QUELL_CHROMIUM};QUELL_ARTIFACTS=${PROJECT_SOURCE_DIR}/tests/artifacts")
