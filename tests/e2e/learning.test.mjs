@@ -226,4 +226,9 @@ test('"Learn from this run" on job 2 creates job 3 of the series', async () => {
   await H.page.waitForTimeout(300);
   assert.deepEqual((await plotData('[data-plot="error-per-iteration"]')).x, [0, 1, 2]);
   await H.shot('learning-series-3.png', true);
+
+  // The jobs list names the iteration of the learn_from jobs.
+  await H.page.goto(`${H.base}/#/jobs`);
+  await H.page.locator(`tr[data-job-id="${ids.job3}"] a`, { hasText: 'iteration 2' }).waitFor();
+  assert.equal(await H.page.locator(`tr[data-job-id="${ids.job1}"] a`, { hasText: 'iteration' }).count(), 0);
 });

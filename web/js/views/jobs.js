@@ -57,7 +57,8 @@ function row(job) {
     ? h('div', {}, ...axes.map((a) => h('div', { class: 'mono' }, factorText(a.before, a.after))))
     : '—';
   return h('tr', { 'data-job-id': job.id, 'data-status': status },
-    h('td', {}, h('a', { href: `#/jobs/${encodeURIComponent(job.id)}`, class: 'mono', title: job.id }, shortId(job.id))),
+    h('td', {}, h('a', { href: `#/jobs/${encodeURIComponent(job.id)}`, class: 'mono', title: job.id }, shortId(job.id)),
+      job.iteration > 0 && job.series_id ? h('div', { class: 'sub' }, h('a', { href: `#/series/${encodeURIComponent(job.series_id)}`, title: `learning series ${job.series_id}` }, `iteration ${job.iteration}`)) : null),
     h('td', {}, chip(status)),
     h('td', {}, isFinished(status) ? h('span', { class: 'sub' }, status === 'succeeded' ? 'done' : '—') : progressBar(job.progress)),
     h('td', { title: job.created_at || '' }, timeAgo(job.created_at)),

@@ -113,6 +113,15 @@ function delayText(delay, ts) {
   return `${delay.samples} samples${ms}`;
 }
 
+// Given or estimated; an estimate checked by the fit names the cross-correlation's own guess
+// when the two differ (a model error looks like a delay to the correlation alone).
+function delayNote(delay) {
+  const how = delay.estimated
+    ? Number.isInteger(delay.correlated_samples) && delay.correlated_samples !== delay.samples ? `estimated (correlation alone: ${delay.correlated_samples})` : 'estimated'
+    : 'given';
+  return `${how}${Number.isFinite(delay.correlation) ? `, r = ${num(delay.correlation, 4)}` : ''}`;
+}
+
 function updateCells(a, plantName) {
   const u = a.model_update || {};
   const before = u.prediction_error_before;
@@ -145,7 +154,7 @@ function recordsTable(records, selected, ts, plantName, onSelect) {
           h('td', { ...span, title: r.id }, h('span', { class: 'mono' }, shortId(r.id)), h('div', { class: 'sub', title: r.created_at || '' }, timeAgo(r.created_at))),
           h('td', { ...span, class: 'num' }, delayText(r.delay, ts),
             h('div', { class: 'sub', title: 'normalized cross-correlation of prediction and aligned measurement' },
-              r.delay ? `${r.delay.estimated ? 'estimated' : 'given'}${Number.isFinite(r.delay.correlation) ? `, r = ${num(r.delay.correlation, 4)}` : ''}` : '')),
+              r.delay ? delayNote(r.delay) : '')),
         ] : null,
         h('td', { class: 'mono' }, a.name, a.quantity === 'acceleration' ? h('div', { class: 'sub' }, 'acceleration') : null),
         h('td', { class: 'num', 'data-value': a.predicted ? a.predicted.rms_error : '' }, errorText(a.predicted && a.predicted.rms_error, 'position')),
