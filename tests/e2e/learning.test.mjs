@@ -133,6 +133,17 @@ test('job 1 shows its measurement, model update and the overlay', async () => {
   assert.equal((await plotData('[data-plot="overlay-x"]')).labels.length, 4);
   await H.page.locator('#overlay').scrollIntoViewIfNeeded();
   await H.shot('learning-overlay-position.png');
+
+  // A JSON file goes up as JSON (the CSV options do not apply): an unknown axis is refused.
+  H.allowed.push((t, where) => /status of 400/.test(t) && where.includes(`/jobs/${ids.job1}/measurements`));
+  const run = await measuredRun(ids.job1);
+  const file = path.join(H.dataDir, 'job1-wrong-axis.json');
+  fs.writeFileSync(file, JSON.stringify({ sample_time_s: run.ts, axes: [{ name: 'z', output: run.axes[0].output }, run.axes[1]] }));
+  await H.page.locator('#measurement-file').setInputFiles(file);
+  await H.page.locator('#measurement-csv-options[disabled]').waitFor();
+  await H.page.click('#measurement-submit');
+  await H.page.locator('#measurement-error', { hasText: /^axes\[0\]\.name: / }).waitFor({ timeout: 30000 });
+  assert.equal((await H.api('GET', `/jobs/${ids.job1}/measurements`)).measurements.length, 1, 'nothing stored');
 });
 
 test('job 2: a CSV uploaded through the page, a bad one refused with its field', async () => {
