@@ -161,12 +161,15 @@ test('job 2: a CSV uploaded through the page, a bad one refused with its field',
   assert.match(await H.page.locator('#job-series').innerText(), /iteration 1 of learning series/);
   await H.page.locator('#learning-step').waitFor();
   await H.page.locator('#measurement-file').setInputFiles(good);
+  // The known latency of the made-up machine: estimated, a modal fit may take it into the model.
+  await H.page.fill('#measurement-delay', String(DELAY));
   await H.page.click('#measurement-submit');
   await H.page.locator('#measurements-table').waitFor({ timeout: 30000 });
   const list = (await H.api('GET', `/jobs/${ids.job2}/measurements`)).measurements;
   assert.equal(list.length, 1);
   ids.m2 = list[0].id;
   assert.equal(list[0].samples, run.samples);
+  assert.deepEqual([list[0].delay.samples, list[0].delay.estimated], [DELAY, false]);
   await H.page.locator(`#measurements-table tr[data-measurement-id="${ids.m2}"]`).first().waitFor();
   assert.equal(await H.page.locator('#learn-measurement').getAttribute('title'), ids.m2);
   await H.page.locator('[data-plot="overlay-y"] canvas').waitFor();

@@ -113,13 +113,18 @@ function delayText(delay, ts) {
   return `${delay.samples} samples${ms}`;
 }
 
-// Given or estimated; an estimate checked by the fit names the cross-correlation's own guess
-// when the two differ (a model error looks like a delay to the correlation alone).
-function delayNote(delay) {
-  const how = delay.estimated
-    ? Number.isInteger(delay.correlated_samples) && delay.correlated_samples !== delay.samples ? `estimated (correlation alone: ${delay.correlated_samples})` : 'estimated'
-    : 'given';
-  return `${how}${Number.isFinite(delay.correlation) ? `, r = ${num(delay.correlation, 4)}` : ''}`;
+// Given or estimated, with the correlation; an estimate the fit changed also names the
+// cross-correlation's own guess (a model error looks like a delay to the correlation alone,
+// and a modal model can absorb a latency: give the delay when it is known).
+function delayNotes(delay) {
+  if (!delay) return [];
+  const notes = [h('div', { class: 'sub', title: 'r: normalized cross-correlation of the increments of prediction and aligned measurement' },
+    `${delay.estimated ? 'estimated' : 'given'}${Number.isFinite(delay.correlation) ? `, r = ${num(delay.correlation, 4)}` : ''}`)];
+  if (delay.estimated && Number.isInteger(delay.correlated_samples) && delay.correlated_samples !== delay.samples) {
+    notes.push(h('div', { class: 'sub warn', title: 'The plant refinement chose another delay than the cross-correlation. If the latency of the measurement chain is known, upload again with the delay given.' },
+      `correlation alone: ${delay.correlated_samples}`));
+  }
+  return notes;
 }
 
 function updateCells(a, plantName) {
@@ -153,8 +158,7 @@ function recordsTable(records, selected, ts, plantName, onSelect) {
         k === 0 ? [
           h('td', { ...span, title: r.id }, h('span', { class: 'mono' }, shortId(r.id)), h('div', { class: 'sub', title: r.created_at || '' }, timeAgo(r.created_at))),
           h('td', { ...span, class: 'num' }, delayText(r.delay, ts),
-            h('div', { class: 'sub', title: 'normalized cross-correlation of prediction and aligned measurement' },
-              r.delay ? delayNote(r.delay) : '')),
+            ...delayNotes(r.delay)),
         ] : null,
         h('td', { class: 'mono' }, a.name, a.quantity === 'acceleration' ? h('div', { class: 'sub' }, 'acceleration') : null),
         h('td', { class: 'num', 'data-value': a.predicted ? a.predicted.rms_error : '' }, errorText(a.predicted && a.predicted.rms_error, 'position')),
