@@ -127,13 +127,19 @@ function delayNotes(delay) {
   return notes;
 }
 
+// Green when the refined model predicts the run better, red when worse, plain when the same.
+function change(before, after) {
+  if (!Number.isFinite(before) || !Number.isFinite(after) || Math.abs(after - before) <= 1e-9 * Math.max(before, after)) return '';
+  return verdict(before, after);
+}
+
 function updateCells(a, plantName) {
   const u = a.model_update || {};
   const before = u.prediction_error_before;
   const after = u.prediction_error_after;
   const q = a.quantity;
   const errors = before || after
-    ? h('span', {}, errorText(before && before.rms, q), ' → ', h('span', { class: verdict(before && before.rms, after && after.rms) }, errorText(after && after.rms, q)))
+    ? h('span', {}, errorText(before && before.rms, q), ' → ', h('span', { class: change(before && before.rms, after && after.rms) }, errorText(after && after.rms, q)))
     : '—';
   let plant = h('span', { class: 'sub' }, '—');
   if (u.version) plant = h('a', { href: `#/plants/${encodeURIComponent(u.plant_id)}`, class: 'mono', title: `new version ${u.version} of plant ${u.plant_id}` }, `${plantName(u.plant_id)}@${u.from_version ?? '?'} → @${u.version}`);
@@ -156,18 +162,18 @@ function recordsTable(records, selected, ts, plantName, onSelect) {
       const span = { rowspan: axes.length };
       rows.push(h('tr', { 'data-measurement-id': r.id, 'data-axis': a.name, class: `${k === 0 ? 'run-first' : 'run-more'}${isSelected ? ' selected' : ''}` },
         k === 0 ? [
-          h('td', { ...span, title: r.id }, h('span', { class: 'mono' }, shortId(r.id)), h('div', { class: 'sub', title: r.created_at || '' }, timeAgo(r.created_at))),
+          h('td', { ...span, title: r.id }, h('span', { class: 'mono' }, shortId(r.id)), h('div', { class: 'sub', title: r.created_at || '' }, timeAgo(r.created_at)),
+            h('button', {
+              class: 'small show-overlay', 'aria-pressed': isSelected ? 'true' : 'false', 'data-show': r.id,
+              title: 'measured vs predicted of this measurement, below', onclick: () => onSelect(r.id),
+            }, isSelected ? 'overlay shown' : 'show overlay')),
           h('td', { ...span, class: 'num' }, delayText(r.delay, ts),
             ...delayNotes(r.delay)),
         ] : null,
         h('td', { class: 'mono' }, a.name, a.quantity === 'acceleration' ? h('div', { class: 'sub' }, 'acceleration') : null),
         h('td', { class: 'num', 'data-value': a.predicted ? a.predicted.rms_error : '' }, errorText(a.predicted && a.predicted.rms_error, 'position')),
         h('td', { class: 'num', 'data-value': a.measured ? a.measured.rms_error : '' }, a.measured ? microns(a.measured.rms_error) : h('span', { class: 'sub' }, 'no position')),
-        ...updateCells(a, plantName),
-        k === 0 ? h('td', span, h('button', {
-          class: 'small', 'aria-pressed': isSelected ? 'true' : 'false', 'data-show': r.id,
-          onclick: () => onSelect(r.id),
-        }, isSelected ? 'shown' : 'show')) : null));
+        ...updateCells(a, plantName)));
     });
   }
   return h('div', { style: { overflowX: 'auto' } }, h('table', { class: 'metrics', id: 'measurements-table' },
@@ -175,7 +181,7 @@ function recordsTable(records, selected, ts, plantName, onSelect) {
       h('th', {}, 'Measurement'), h('th', { class: 'num' }, 'Delay'), h('th', {}, 'Axis'),
       h('th', { class: 'num', title: 'desired − the job\'s predicted output' }, 'Predicted RMS'),
       h('th', { class: 'num', title: 'desired − the aligned measured output' }, 'Measured RMS'),
-      h('th', {}, 'Model update'), h('th', { class: 'num' }, 'Prediction error before → after'), h('th', {}, 'Plant version'), h('th', {}, 'Overlay'))),
+      h('th', {}, 'Model update'), h('th', { class: 'num' }, 'Prediction error before → after'), h('th', {}, 'Plant version'))),
     h('tbody', {}, ...rows)));
 }
 
