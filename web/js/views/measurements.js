@@ -90,7 +90,15 @@ export function measurementsSection(job, result, id) {
     if (state.group) state.group.destroy();
     const group = new PlotGroup('overlay');
     state.group = group;
-    overlayGrid.replaceChildren(...(plot.axes || []).map((axis) => overlayCard(plot, axis, state.view, group)));
+    // The service decimates each curve on its own: differences of decimated curves would be
+    // wrong, so a run longer than FETCH_POINTS samples is shown as positions only.
+    const view = plot.decimated ? 'position' : state.view;
+    for (const input of viewToggle.querySelectorAll('input')) {
+      input.checked = input.value === view;
+      input.disabled = Boolean(plot.decimated) && input.value === 'error';
+    }
+    overlayGrid.replaceChildren(...(plot.axes || []).map((axis) => overlayCard(plot, axis, view, group)));
+    if (plot.decimated) overlayGrid.append(h('div', { class: 'plot-note' }, `The service decimated this run (${plot.source_points} samples): shown as positions only.`));
   }
 
   const el = h('div', { class: 'panel', id: 'measurements' },
