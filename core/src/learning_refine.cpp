@@ -241,16 +241,6 @@ bool significantly_better(double fitted, double other, double samples, Eigen::In
   return drop > 3.0 * static_cast<double>(parameters) * fitted + 1e-300;
 }
 
-/// White noise of RMS sigma has second differences of RMS sqrt(6) sigma; what a model misses
-/// on a sampled motion is smooth and has almost none (a 0.2 % gain error of a 1 s motion:
-/// 1e-8 of it). So this estimates the measurement noise alone.
-double noise_of(const Eigen::VectorXd& residual) {
-  const Eigen::Index n = residual.size() - 2;
-  if (n < 1) return 0;
-  const Eigen::VectorXd d2 = residual.tail(n) - 2 * residual.segment(1, n) + residual.head(n);
-  return std::sqrt(d2.squaredNorm() / (6.0 * static_cast<double>(n)));
-}
-
 PredictionError prediction_error(const Eigen::VectorXd& residual, const Eigen::VectorXd& y) {
   PredictionError e;
   const double n = static_cast<double>(residual.size());
@@ -285,6 +275,15 @@ void validate_run(const ModalModel& start, const Eigen::VectorXd& command,
 }
 
 }  // namespace
+
+// White noise of RMS sigma has second differences of RMS sqrt(6) sigma; a model's miss on a
+// sampled motion has almost none (a 0.2 % gain error of the seed's 1 s motion: 1e-8 of it).
+double measurement_noise_rms(const Eigen::VectorXd& residual) {
+  const Eigen::Index n = residual.size() - 2;
+  if (n < 1) return 0;
+  const Eigen::VectorXd d2 = residual.tail(n) - 2 * residual.segment(1, n) + residual.head(n);
+  return std::sqrt(d2.squaredNorm() / (6.0 * static_cast<double>(n)));
+}
 
 ModelRefinement refine_modal_model(const ModalModel& start, const Eigen::VectorXd& command,
                                    const Eigen::VectorXd& measured, double ts,
@@ -382,7 +381,7 @@ ModelRefinement refine_modal_model(const ModalModel& start, const Eigen::VectorX
   out.samples_used = static_cast<long>(lm.fit.residual.size());
   out.before = before_at(delay);
   out.after = prediction_error(lm.fit.residual, vp.record().y);
-  out.noise_rms = noise_of(lm.fit.residual);
+  out.noise_rms = measurement_noise_rms(lm.fit.residual);
   // Noise alone lowers a fit's residual by about (parameters x sigma^2): a smaller gain is no
   // evidence, and taking it would move the model with every run's noise.
   if (!significantly_better(out.after.rms * out.after.rms, out.before.rms * out.before.rms,

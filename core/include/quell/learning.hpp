@@ -91,6 +91,10 @@ ModelRefinement refine_modal_model(const ModalModel& start, const Eigen::VectorX
                                    const Eigen::VectorXd& measured, double sample_time_s,
                                    const RefineOptions& options = {});
 
+/// The RMS of white measurement noise in a residual (measured - predicted), from its second
+/// differences: what a model misses on a sampled motion is smooth and has almost none.
+double measurement_noise_rms(const Eigen::VectorXd& residual);
+
 /// The model's prediction of `quantity` for a command (deviation form, from rest at
 /// command(0)); for acceleration the central second difference of the position (0 at the ends).
 Eigen::VectorXd predict_measurement(const PlantModel& plant, const Eigen::VectorXd& command,

@@ -238,7 +238,8 @@ MeasurementAnalysis analyze_measurement(const codec::MeasurementInput& input,
                      {"prediction_error_after", prediction_error_json(refinement.after)},
                      {"iterations", refinement.iterations},
                      {"converged", refinement.converged},
-                     {"samples_used", refinement.samples_used}};
+                     {"samples_used", refinement.samples_used},
+                     {"noise_rms", refinement.noise_rms}};
       if (!refinement.message.empty()) update["message"] = refinement.message;
       out["model_update"] = std::move(update);
       if (better) {
@@ -345,10 +346,9 @@ AxisLearning learning_for_axis(const json& record, std::size_t a, const Executed
   if (quantity_of(record_axis) == MeasuredQuantity::kPosition) {
     const Eigen::VectorXd measured = vector_of(record_axis.at("output"));
     learning.step.tracking_error = axis.desired - align_measurement(measured, position, delay);
-    const json update = record_axis.value("model_update", json::object());
-    if (update.contains("prediction_error_after")) {
-      learning.step.noise_rms = update["prediction_error_after"].value("rms", 0.0);
-    }
+    // The noise alone (not what the model misses) decides how much of e_k is worth a step.
+    learning.step.noise_rms =
+        measurement_noise_rms(align_measurement(measured, position, delay) - position);
   } else {
     // No measured position: the error the (refined) model predicts for the executed command.
     learning.step.tracking_error = axis.desired - position;
