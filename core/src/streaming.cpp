@@ -129,6 +129,17 @@ void validate_stream(const PlantModel& plant, const StreamSettings& s) {
     throw InvalidInput("commit_samples", "must be from 1 to window_samples");
   if (s.initial_derivatives < -1 || s.initial_derivatives > std::min(3, s.degree - 1))
     throw InvalidInput("initial_derivatives", "must be from -1 to min(3, degree - 1)");
+  if (!(std::isfinite(s.history_s) && s.history_s >= 0 && s.history_s <= 3600))
+    throw InvalidInput("history_s", "must be a number from 0 to 3600 s");
+}
+
+LinearSystem validated_plant(const PlantModel& plant, double sample_time_s) {
+  try {
+    validate(plant);
+  } catch (const InvalidInput& e) {
+    throw e.at("plant.model");
+  }
+  return discretize_zoh(to_state_space(plant), sample_time_s);
 }
 
 }  // namespace
@@ -170,9 +181,72 @@ struct StreamingCompensator::Impl {
     if (z.size() > 2) z(2) = (2 * at(0) - 5 * at(1) + 4 * at(2) - at(3)) / (ts * ts);
     if (z.size() > 3)
       z(3) = (-5 * at(0) + 18 * at(1) - 24 * at(2) + 14 * at(3) - 3 * at(4)) / (2 * ts * ts * ts);
-    engine = detail::make_window_engine(
-        plant, columns, std::numeric_limits<long>::max() / 4, signals, z, settings.limits.command,
-        {settings.window_samples, settings.commit_samples, settings.warm_start}, ts, {});
+    initial = z;
+    engine = make_engine();
+  }
+
+  std::unique_ptr<detail::WindowEngine> make_engine() const {
+    return detail::make_window_engine(
+        plant, columns, std::numeric_limits<long>::max() / 4, signals, initial,
+        settings.limits.command,
+        {settings.window_samples, settings.commit_samples, settings.warm_start},
+        settings.sample_time_s, {});
+  }
+
+  Eigen::VectorXd initial;  // Q p = z right-hand side (Eq. 11)
+  const long history_samples = std::lround(settings.history_s / settings.sample_time_s);
+
+  // The committed coefficients of columns [history_base, history_base + size) covering the
+  // last history_samples committed samples: what update_plant() simulates the new plant over.
+  std::vector<double> history;
+  long history_base = 0;
+  int revision = 0;
+  std::deque<std::pair<long, int>> revisions;  // (first sample, revision), oldest first
+
+  void record_history() {
+    const long H = history_samples;
+    if (H == 0 || !engine) return;
+    for (long j = history_base + static_cast<long>(history.size()); j < engine->committed(); ++j)
+      history.push_back(engine->coefficient(j));
+    // Columns still active at the oldest sample kept; dropped in large steps, in place.
+    const long oldest = std::max(0L, columns.start(engine->committed()) - H);
+    const long drop = std::min(columns.first_column(oldest), engine->committed()) - history_base;
+    if (drop > 256) {
+      history.erase(history.begin(), history.begin() + drop);
+      history_base += drop;
+    }
+  }
+
+  /// The new plant's states at sample k0 (one per signal, deviation form) from the committed
+  /// command over [k0 - history_samples, k0). Before that window the plant is taken in
+  /// equilibrium with the command there: with a stable plant the error this leaves decays
+  /// like the plant's free response over the history (the seed X axis' slowest mode, 42.6 Hz
+  /// at zeta 0.007, to 0.35 % of it over 3 s).
+  std::vector<Eigen::VectorXd> rebuilt_states(const LinearSystem& g, long k0,
+                                              long committed) const {
+    const int m = settings.degree;
+    const long from = std::max(
+        {0L, k0 - history_samples, history_base > 0 ? columns.start(history_base + m) : 0L});
+    std::vector<Eigen::VectorXd> states;
+    const Eigen::VectorXd equilibrium =
+        from == 0 ? Eigen::VectorXd::Zero(g.order())
+                  : Eigen::VectorXd((Eigen::MatrixXd::Identity(g.order(), g.order()) - g.A)
+                                        .partialPivLu()
+                                        .solve(g.B));
+    for (const WindowSignal& signal : signals) {
+      const auto u = [&](long k) {
+        const long first = columns.first_column(k);
+        const long last = std::min<long>(first + m + 1, committed);
+        return first < last ? columns.combine(signal.order, k, first, last,
+                                              history.data() + (first - history_base))
+                            : 0.0;
+      };
+      Eigen::VectorXd x =
+          from < k0 ? Eigen::VectorXd(equilibrium * u(from)) : Eigen::VectorXd::Zero(g.order());
+      for (long k = from; k < k0; ++k) x = g.A * x + g.B * u(k);
+      states.push_back(std::move(x));
+    }
+    return states;
   }
 
   double last_desired = 0;
@@ -206,6 +280,7 @@ struct StreamingCompensator::Impl {
     if (!(all ? engine->run_available(result) : engine->run_until(due, result))) return fail();
     due = std::min(due, engine->final_samples());
     for (; emitted < due; ++emitted) command.push_back(u0 + engine->command(0, emitted));
+    record_history();  // before the engine releases coefficients
     engine->release_before(emitted);
     return SolverStatus::kOptimal;
   }
@@ -269,6 +344,44 @@ bool StreamingCompensator::has_work_ahead(bool build) {
   return s.engine->window_ready() || (build && s.engine->prebuild_pending(kWindowsAhead));
 }
 
+long StreamingCompensator::update_plant(const PlantModel& model) {
+  Impl& s = *impl_;
+  if (s.history_samples == 0)
+    throw InvalidInput("history_s",
+                       "is 0: the stream keeps no command history to rebuild the plant state "
+                       "from (set it > 0 before the stream starts)");
+  LinearSystem g = validated_plant(model, s.settings.sample_time_s);
+  long first = 0;
+  if (s.engine && s.failed == SolverStatus::kOptimal) {
+    s.record_history();
+    const long k0 = s.engine->window_start(), committed = s.engine->committed();
+    std::vector<Eigen::VectorXd> states = s.rebuilt_states(g, k0, committed);
+    s.plant = std::move(g);
+    std::unique_ptr<detail::WindowEngine> engine = s.make_engine();
+    engine->resume(s.engine->take_position(), states);
+    s.engine = std::move(engine);
+    first = k0;
+  } else {
+    s.plant = std::move(g);  // the engine starts with it (or has failed for good)
+    first = s.engine ? s.engine->window_start() : 0;
+  }
+  ++s.revision;
+  s.revisions.emplace_back(first, s.revision);
+  if (s.revisions.size() > 64) s.revisions.pop_front();
+  return first;
+}
+
+int StreamingCompensator::model_revision() const {
+  return impl_->revision;
+}
+
+int StreamingCompensator::revision_of(long sample) const {
+  const auto& r = impl_->revisions;
+  for (auto it = r.rbegin(); it != r.rend(); ++it)
+    if (it->first <= sample) return it->second;
+  return r.empty() ? 0 : r.front().second - 1;
+}
+
 long StreamingCompensator::delay_samples() const {
   return impl_->settings.window_samples;
 }
@@ -282,7 +395,8 @@ const std::string& StreamingCompensator::message() const {
   return impl_->message;
 }
 std::size_t StreamingCompensator::retained_values() const {
-  return impl_->engine ? impl_->engine->retained_values() : impl_->head.size();
+  return impl_->history.size() +
+         (impl_->engine ? impl_->engine->retained_values() : impl_->head.size());
 }
 
 }  // namespace quell

@@ -166,6 +166,15 @@ class WindowLimits : public ConstraintOracle {
   Eigen::VectorXd value_;
 };
 
+/// Where an engine stands between two windows: all a new engine (another plant) needs to go
+/// on from there, except the carried plant states, which depend on the plant.
+struct EnginePosition {
+  std::vector<std::vector<double>> buffer;  // targets per signal, from buffer_base
+  long buffer_base = 0, received = 0, end = std::numeric_limits<long>::max();
+  std::vector<double> p;  // coefficients (committed and stale free ones), from p_base
+  long p_base = 0, columns = 0, committed = 0, k0 = 0;
+};
+
 /// The window loop behind both the batch solver and the streaming compensator.
 class WindowEngine {
  public:
@@ -192,6 +201,14 @@ class WindowEngine {
   virtual void release_before(long k) = 0;
   /// Targets and coefficients held: bounded for a stream that releases what it emitted.
   virtual std::size_t retained_values() const = 0;
+  /// Columns committed so far; the next window starts at sample window_start().
+  virtual long committed() const = 0;
+  virtual long window_start() const = 0;
+  /// The stream position, moved out (the engine is not used afterwards).
+  virtual EnginePosition take_position() = 0;
+  /// Goes on from `position` (of an engine of another plant) with these plant states at its
+  /// window start, one per signal. Only for an engine that has run no window.
+  virtual void resume(EnginePosition position, const std::vector<Eigen::VectorXd>& states) = 0;
 };
 
 template <int N>
@@ -263,6 +280,23 @@ class WindowSolver : public WindowEngine {
       p_.erase(p_.begin(), p_.begin() + pdrop);
       p_base_ += pdrop;
     }
+  }
+
+  long committed() const override { return committed_; }
+  long window_start() const override { return k0_; }
+
+  EnginePosition take_position() override {
+    return {std::move(buffer_), buffer_base_, received_, end_, std::move(p_), p_base_, n_,
+            committed_,         k0_};
+  }
+
+  void resume(EnginePosition position, const std::vector<Eigen::VectorXd>& states) override {
+    buffer_ = std::move(position.buffer);
+    buffer_base_ = position.buffer_base, received_ = position.received, end_ = position.end;
+    p_ = std::move(position.p);
+    p_base_ = position.p_base, n_ = position.columns;
+    committed_ = position.committed, k0_ = position.k0;
+    for (std::size_t s = 0; s < state_.size(); ++s) state_[s] = states[s];
   }
 
   std::size_t retained_values() const override {

@@ -10,6 +10,7 @@ add_executable(quell_core_tests
   qp_test.cpp
   lookahead_test.cpp
   streaming_test.cpp
+  stream_update_test.cpp
   baselines_test.cpp
   compare_test.cpp
   window_limits_test.cpp

@@ -22,6 +22,9 @@ struct StreamSettings {
   int initial_derivatives = 2;  ///< command derivatives 0..k at t=0 equal the desired's; -1: none
   Limits limits;                ///< command and output velocity/acceleration/jerk limits
   bool warm_start = true;       ///< see WindowSettings::warm_start
+  /// Committed command history kept for update_plant(), s (rounded to whole samples); 0 keeps
+  /// none (no per-push work) and update_plant() is refused.
+  double history_s = 3.0;
 };
 
 /// One axis. The spline is clamped at the start and uniform after; the stream's end needs no
@@ -50,6 +53,18 @@ class StreamingCompensator {
   bool work_ahead(bool build = true);
   /// Whether work_ahead(build) would do anything now (cheap: it builds and solves nothing).
   bool has_work_ahead(bool build = true);
+
+  /// Uses `plant` (validated and discretized first; throws InvalidInput naming the field and
+  /// changes nothing on bad input) from the next window on. The plant state at that window's
+  /// start is rebuilt by simulating the new model over the retained command history (see
+  /// StreamSettings::history_samples). Returns the first command sample of the new revision:
+  /// the samples before it are final, computed with the previous models.
+  long update_plant(const PlantModel& plant);
+  /// 0 initially, +1 per update_plant().
+  int model_revision() const;
+  /// The revision of the model whose window committed the last coefficients of command sample
+  /// `sample` (the latest 64 updates are remembered; older samples report the oldest of them).
+  int revision_of(long sample) const;
 
   long delay_samples() const;
   long received_samples() const;
