@@ -11,6 +11,7 @@ add_library(quell_core
   src/band_search.cpp
   src/windowed.cpp
   src/streaming.cpp
+  src/online_learning.cpp
   src/metrics.cpp
   src/compensate.cpp
   src/compare.cpp

@@ -1,0 +1,167 @@
+// Online model learning of one streamed axis (see online_learning.hpp).
+#include "quell/online_learning.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+#include "quell/error.hpp"
+#include "quell/filter.hpp"
+
+namespace quell {
+namespace {
+
+void validate_settings(const OnlineLearningSettings& s) {
+  if (!(std::isfinite(s.sample_time_s) && s.sample_time_s > 0))
+    throw InvalidInput("sample_time_s", "must be a finite number > 0 s");
+  if (s.window_samples < 1000) throw InvalidInput("window_samples", "must be >= 1000");
+  if (s.refit_samples < 100 || s.refit_samples > s.window_samples)
+    throw InvalidInput("refit_samples", "must be from 100 to window_samples (" +
+                                            std::to_string(s.window_samples) + ")");
+  if (s.lead_samples < 0) throw InvalidInput("lead_samples", "must be >= 0");
+  if (s.delay_samples && (*s.delay_samples < 0 || *s.delay_samples >= s.window_samples / 2))
+    throw InvalidInput("delay_samples", "must be from 0 to window_samples / 2");
+  if (s.max_delay_samples < 0) throw InvalidInput("max_delay_samples", "must be >= 0");
+  if (!(s.min_improvement >= 0 && s.min_improvement < 1))
+    throw InvalidInput("min_improvement", "must be in [0, 1)");
+}
+
+/// Deviation-form output u(0) + G (u - u(0)) from rest, G discretized at ts.
+Eigen::VectorXd predict_from_rest(const LinearSystem& g, const Eigen::VectorXd& u) {
+  const Eigen::VectorXd deviation = u.array() - u(0);
+  return (simulate(g, deviation).array() + u(0)).matrix();
+}
+
+}  // namespace
+
+OnlineModelLearner::OnlineModelLearner(const ModalModel& model,
+                                       const OnlineLearningSettings& settings)
+    : model_(model), settings_(settings), delay_(settings.delay_samples) {
+  validate_settings(settings);
+  try {
+    validate(PlantModel(model));
+  } catch (const InvalidInput& e) {
+    throw e.at("model");
+  }
+}
+
+void OnlineModelLearner::add_command(std::span<const double> command) {
+  command_.insert(command_.end(), command.begin(), command.end());
+  trim();
+}
+
+void OnlineModelLearner::check_measurement(long first_sample,
+                                           std::span<const double> measured) const {
+  const long count = static_cast<long>(measured.size());
+  if (first_sample < measured_end())
+    throw InvalidInput("first_sample", "is " + std::to_string(first_sample) + ": samples up to " +
+                                           std::to_string(measured_end()) +
+                                           " were measured already (measurements come in order)");
+  if (first_sample + count > command_end())
+    throw InvalidInput("first_sample", "measures samples up to " +
+                                           std::to_string(first_sample + count) + " but only " +
+                                           std::to_string(command_end()) +
+                                           " command samples were sent");
+  if (first_sample < command_base_)
+    throw InvalidInput("first_sample", "is older than the command kept (from sample " +
+                                           std::to_string(command_base_) + ")");
+  for (long k = 0; k < count; ++k)
+    if (!std::isfinite(measured[static_cast<std::size_t>(k)]))
+      throw InvalidInput("measured[" + std::to_string(k) + "]", "must be a finite number");
+}
+
+void OnlineModelLearner::add_measurement(long first_sample, std::span<const double> measured) {
+  check_measurement(first_sample, measured);
+  if (first_sample > measured_end()) {  // a gap: a window must be contiguous
+    measured_.clear();
+    measured_base_ = first_sample;
+    measured_at_last_fit_ = first_sample;
+  }
+  measured_.insert(measured_.end(), measured.begin(), measured.end());
+  trim();
+}
+
+void OnlineModelLearner::trim() {
+  // Compacted in steps of a refit so that a push costs no copy of the whole buffer.
+  const long keep_measured = settings_.window_samples;
+  const long excess = static_cast<long>(measured_.size()) - keep_measured;
+  if (excess >= settings_.refit_samples) {
+    measured_.erase(measured_.begin(), measured_.begin() + excess);
+    measured_base_ += excess;
+  }
+  // The command the next window needs: from lead samples before it. Without measurements
+  // the command still stays bounded (a backlog of one window).
+  const long window_start = std::max(measured_base_, measured_end() - keep_measured);
+  const long needed_from =
+      std::max({0L, window_start - settings_.lead_samples,
+                command_end() - settings_.lead_samples - 2 * settings_.window_samples});
+  const long drop = needed_from - command_base_;
+  if (drop >= settings_.refit_samples) {
+    command_.erase(command_.begin(), command_.begin() + drop);
+    command_base_ += drop;
+  }
+}
+
+bool OnlineModelLearner::fit_due() const {
+  return !running_ && measured_end() - measured_at_last_fit_ >= settings_.refit_samples;
+}
+
+FitRequest OnlineModelLearner::next_fit() {
+  running_ = true;
+  measured_at_last_fit_ = measured_end();
+  const long w1 = measured_end();
+  const long w0 = std::max(measured_base_, w1 - settings_.window_samples);
+  const long c0 = std::max(command_base_, w0 - settings_.lead_samples);
+  FitRequest r;
+  r.start = model_;
+  r.command = Eigen::Map<const Eigen::VectorXd>(command_.data() + (c0 - command_base_), w1 - c0);
+  r.measured = Eigen::Map<const Eigen::VectorXd>(measured_.data() + (w0 - measured_base_), w1 - w0);
+  r.lead = w0 - c0;
+  r.first_sample = w0;
+  r.sample_time_s = settings_.sample_time_s;
+  r.options.quantity = settings_.quantity;
+  r.options.max_iterations = settings_.max_iterations;
+  r.options.delay_samples = delay_;
+  r.options.max_delay_samples = settings_.max_delay_samples;
+  r.correction_delay = delay_.value_or(0);
+  return r;
+}
+
+ModelRefinement OnlineModelLearner::run_fit(const FitRequest& r) {
+  // refine_modal_model takes the axis at rest at the window's first command sample, which
+  // holds only when the window starts the stream. Elsewhere the plant is moving there: its
+  // free response from that state is in the measurement. The current model's estimate of it
+  // (the prediction with the lead-in command minus the prediction from rest at the window
+  // start) is taken out, so only the model's error in that transient is left, decaying over
+  // the window.
+  const long n = r.measured.size();
+  Eigen::VectorXd command = r.command.tail(n);
+  Eigen::VectorXd measured = r.measured;
+  if (r.lead > 0 && r.options.quantity == MeasuredQuantity::kPosition) {
+    const LinearSystem g = discretize_zoh(to_state_space(PlantModel(r.start)), r.sample_time_s);
+    const Eigen::VectorXd with_lead = predict_from_rest(g, r.command).tail(n);
+    const Eigen::VectorXd from_rest = predict_from_rest(g, command);
+    const long d = std::min(r.correction_delay, n);
+    // measured(k + d) belongs to command sample k.
+    measured.tail(n - d) -= (with_lead - from_rest).head(n - d);
+  }
+  return refine_modal_model(r.start, command, measured, r.sample_time_s, r.options);
+}
+
+std::optional<ModalModel> OnlineModelLearner::finish_fit(const ModelRefinement& refinement) {
+  running_ = false;
+  ++fits_;
+  if (!delay_ && refinement.samples_used > 0) delay_ = refinement.delay.samples;
+  if (!(refinement.after.rms < (1 - settings_.min_improvement) * refinement.before.rms))
+    return std::nullopt;
+  try {
+    validate(PlantModel(refinement.model));
+  } catch (const InvalidInput&) {
+    return std::nullopt;  // an unstable or degenerate fit is never proposed
+  }
+  model_ = refinement.model;
+  ++proposals_;
+  return model_;
+}
+
+}  // namespace quell
