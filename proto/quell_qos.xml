@@ -69,7 +69,8 @@
       </rtps>
     </participant>
 
-    <!-- Requests, results, trajectory and command segments: nothing may be dropped. -->
+    <!-- Requests, results, trajectory and command segments, measurements and their refusals
+         (quell/measurements, quell/measurement_status): nothing may be dropped. -->
     <data_writer profile_name="quell_keep_all">
       <!-- A lost fragment of a segment is repaired within a heartbeat: 100 ms, not 3 s. -->
       <times>

@@ -1,6 +1,6 @@
 # quell-controller: how a machine vendor integrates Quell over DDS (contract C6). Built into
 # ${CMAKE_BINARY_DIR}/bin beside quell.
-add_executable(quell-controller controller_main.cpp controller_options.cpp)
+add_executable(quell-controller controller_main.cpp controller_options.cpp simulated_machine.cpp)
 target_compile_definitions(quell-controller PRIVATE
   QUELL_DEFAULT_JOB="${PROJECT_SOURCE_DIR}/tests/data/seed_butterfly_job.json")
 target_link_libraries(quell-controller PRIVATE quell::dds quell_warnings)

@@ -1,10 +1,12 @@
 // quell-controller: the example DDS controller (see controller_usage()).
 #include <algorithm>
 #include <atomic>
+#include <cmath>
 #include <csignal>
 #include <fstream>
 #include <iomanip>
 #include <iostream>
+#include <optional>
 #include <sstream>
 #include <thread>
 #include <vector>
@@ -14,6 +16,7 @@
 #include "controller_options.hpp"
 #include "quell/dds/controller.hpp"
 #include "quell/dds/convert.hpp"
+#include "simulated_machine.hpp"
 
 namespace quell::examples {
 namespace {
@@ -63,7 +66,53 @@ struct StreamOutcome {
   double open_ms = 0;               ///< segment 0: opens the stream
   double end_ms = 0;                ///< the end segment: flushes the rest
   long delay_samples = 0;
+  /// --simulate-plant: per axis, the true output and the measurement, by command sample.
+  std::vector<std::vector<double>> truth, measured;
+  std::uint32_t model_revision = 0;  ///< of the last command segment
+  json revisions = json::array();    ///< {revision, first_sample, segment} as they appeared
+  long measurements_sent = 0, measurements_refused = 0;
 };
+
+std::optional<SimulatedMachine> machine_of(const ControllerOptions& options, std::size_t axes,
+                                           double sample_time_s) {
+  if (!options.simulate_plant) return std::nullopt;
+  return SimulatedMachine(*options.simulate_plant, axes, sample_time_s,
+                          {options.noise_std, options.delay_samples, options.noise_seed});
+}
+
+// Whether the stream's settings opt into online learning (then measurements are sent).
+bool learns_online(const std::string& options_json) {
+  if (options_json.empty()) return false;
+  const json options = json::parse(options_json, nullptr, false);
+  return options.is_object() && options.contains("learning") && options["learning"].is_object() &&
+         options["learning"].value("online", false);
+}
+
+// Tracking error of the true (noise-free) output: desired - truth, over all samples and over
+// the last second.
+json tracking_of(const std::vector<Axis>& axes, const std::vector<std::vector<double>>& truth,
+                 double sample_time_s) {
+  json out = json::array();
+  const std::size_t second = static_cast<std::size_t>(std::lround(1.0 / sample_time_s));
+  for (std::size_t a = 0; a < axes.size() && a < truth.size(); ++a) {
+    const std::size_t n = std::min(truth[a].size(), axes[a].desired.size());
+    double all = 0, last = 0, worst = 0;
+    for (std::size_t k = 0; k < n; ++k) {
+      const double e = axes[a].desired[k] - truth[a][k];
+      all += e * e;
+      if (k + second >= n) last += e * e;
+      worst = std::max(worst, std::abs(e));
+    }
+    const std::size_t last_count = std::min(n, second);
+    out.push_back({{"axis", axes[a].name},
+                   {"samples", n},
+                   {"rms_error", n ? std::sqrt(all / static_cast<double>(n)) : 0.0},
+                   {"last_second_rms_error",
+                    last_count ? std::sqrt(last / static_cast<double>(last_count)) : 0.0},
+                   {"max_error", worst}});
+  }
+  return out;
+}
 
 StreamOutcome run_stream(dds::Controller& controller, const std::vector<Axis>& axes,
                          double sample_time_s, const std::string& id,
@@ -77,6 +126,8 @@ StreamOutcome run_stream(dds::Controller& controller, const std::vector<Axis>& a
   StreamOutcome outcome;
   outcome.commands.resize(axes.size());
   std::atomic<bool> opened{false}, receiver_done{false};
+  std::optional<SimulatedMachine> machine = machine_of(options, axes.size(), sample_time_s);
+  const bool send_measurements = machine && learns_online(options.options_json);
 
   std::thread receiver([&] {
     struct Done {
@@ -117,6 +168,28 @@ StreamOutcome run_stream(dds::Controller& controller, const std::vector<Axis>& a
       for (std::size_t a = 0; a < axes.size() && a < reply->commands().size(); ++a) {
         const auto& c = reply->commands()[a];
         outcome.commands[a].insert(outcome.commands[a].end(), c.begin(), c.end());
+      }
+      if (reply->model_revision() != outcome.model_revision || outcome.revisions.empty()) {
+        outcome.revisions.push_back({{"revision", reply->model_revision()},
+                                     {"segment", reply->sequence_number()},
+                                     {"first_sample", reply->first_sample()}});
+      }
+      outcome.model_revision = reply->model_revision();
+      const std::size_t count = reply->commands().empty() ? 0 : reply->commands().front().size();
+      if (machine && count > 0 && reply->commands().size() == axes.size()) {
+        // The machine runs the command; its measured output goes back to the service.
+        dds::MeasurementSegment measurement;
+        measurement.stream_id(id);
+        measurement.first_sample(reply->first_sample());
+        for (std::size_t a = 0; a < axes.size(); ++a) {
+          machine->execute(a, reply->commands()[a]);
+          const std::vector<double>& m = machine->measured(a);
+          measurement.outputs().emplace_back(m.end() - static_cast<long>(count), m.end());
+        }
+        if (send_measurements && reply->status() != "finished") {
+          controller.send_measurement(measurement);
+          ++outcome.measurements_sent;
+        }
       }
       if (reply->status() == "finished") return;
     }
@@ -167,6 +240,14 @@ StreamOutcome run_stream(dds::Controller& controller, const std::vector<Axis>& a
     controller.send_segment(segment);
   }
   receiver.join();
+  if (machine) {
+    for (std::size_t a = 0; a < axes.size(); ++a) {
+      outcome.truth.push_back(machine->truth(a));
+      outcome.measured.push_back(machine->measured(a));
+    }
+  }
+  while (controller.next_measurement_status(id, std::chrono::milliseconds(0)))
+    ++outcome.measurements_refused;
   return outcome;
 }
 
@@ -180,14 +261,19 @@ double percentile(std::vector<double> values, double p) {
 void write_csv(const std::filesystem::path& path, const std::vector<Axis>& axes,
                const StreamOutcome& outcome, double sample_time_s) {
   std::ofstream csv(path);
+  const bool simulated = outcome.truth.size() == axes.size();
   csv << "sample,t_s";
-  for (const Axis& axis : axes) csv << ',' << axis.name << "_desired," << axis.name << "_command";
+  for (const Axis& axis : axes) {
+    csv << ',' << axis.name << "_desired," << axis.name << "_command";
+    if (simulated) csv << ',' << axis.name << "_true," << axis.name << "_measured";
+  }
   csv << '\n' << std::setprecision(17);
   const std::size_t rows = outcome.commands.front().size();
   for (std::size_t k = 0; k < rows; ++k) {
     csv << k << ',' << static_cast<double>(k) * sample_time_s;
     for (std::size_t a = 0; a < axes.size(); ++a) {
       csv << ',' << axes[a].desired[k] << ',' << outcome.commands[a][k];
+      if (simulated) csv << ',' << outcome.truth[a][k] << ',' << outcome.measured[a][k];
     }
     csv << '\n';
   }
@@ -205,6 +291,24 @@ int run_request(dds::Controller& controller, const json& job, const ControllerOp
     return 1;
   }
   std::ofstream(*options.request_output) << dds::result_to_c3(*result).dump() << '\n';
+  const std::vector<Axis> axes = axes_of(job);
+  const double sample_time_s = job.at("sample_time_s").get<double>();
+  if (std::optional<SimulatedMachine> machine = machine_of(options, axes.size(), sample_time_s);
+      machine && result->axes().size() == axes.size()) {
+    // The machine runs the command of the result; the measurement goes to the CSV and stats
+    // (measurements of a request go back over REST, not DDS).
+    StreamOutcome executed;
+    for (std::size_t a = 0; a < axes.size(); ++a) {
+      executed.commands.push_back(result->axes()[a].command());
+      machine->execute(a, executed.commands.back());
+      executed.truth.push_back(machine->truth(a));
+      executed.measured.push_back(machine->measured(a));
+    }
+    if (!options.csv.empty()) write_csv(options.csv, axes, executed, sample_time_s);
+    if (!options.stats_json.empty())
+      std::ofstream(options.stats_json)
+          << json({{"tracking", tracking_of(axes, executed.truth, sample_time_s)}}).dump(2) << '\n';
+  }
   std::cout << "request " << request.request_id() << ": " << result->status() << " (job "
             << result->job_id() << ") round trip " << std::fixed << std::setprecision(2) << ms
             << " ms\n";
@@ -265,7 +369,15 @@ int run(const ControllerOptions& options) {
                                 {"segments_answered", o.latency_ms.size()},
                                 {"latency_ms", o.latency_ms},
                                 {"open_ms", o.open_ms},
-                                {"end_ms", o.end_ms}});
+                                {"end_ms", o.end_ms},
+                                {"model_revision", o.model_revision},
+                                {"revisions", o.revisions}});
+    if (options.simulate_plant) {
+      json& entry = stats["streams"].back();
+      entry["tracking"] = tracking_of(axes, o.truth, sample_time_s);
+      entry["measurements_sent"] = o.measurements_sent;
+      entry["measurements_refused"] = o.measurements_refused;
+    }
   }
   stats["latency_ms"] = {{"count", all.size()},
                          {"p50", percentile(all, 0.50)},

@@ -53,6 +53,16 @@ instead and writes the C3 result.
   --stats-json FILE       Write the latency statistics as JSON.
   --stop-after N          Leave after N segments without sending the end (tests).
   --wait S                Seconds to wait for the service and for each reply (default 10).
+  --simulate-plant FILE   Execute the returned command on these "true" plants (C1 JSON: one
+                          plant, or {"plants": [...]} matched to the axes in order), from rest
+                          at the first command sample. Streams that opted into online
+                          learning (--options '{"learning": {"online": true}}') get the
+                          measured output back as MeasurementSegments after each command
+                          segment. Adds <axis>_true and <axis>_measured to --csv and the
+                          tracking error (desired - true output) to --stats-json.
+  --noise STD             Gaussian measurement noise, position units (default 0).
+  --delay-samples D       The measurement of command sample k is the output at k - D.
+  --noise-seed S          Seed of the noise (default 1).
 )";
 }
 
@@ -100,6 +110,14 @@ ControllerOptions parse_controller_options(std::span<const std::string> args) {
       options.stats_json = value;
     } else if (name == "--stop-after") {
       options.stop_after_segments = whole(name, value, 0, 1'000'000'000);
+    } else if (name == "--simulate-plant") {
+      options.simulate_plant = value;
+    } else if (name == "--noise") {
+      options.noise_std = number(name, value, 0, 1e6);
+    } else if (name == "--delay-samples") {
+      options.delay_samples = whole(name, value, 0, 100'000);
+    } else if (name == "--noise-seed") {
+      options.noise_seed = static_cast<std::uint64_t>(whole(name, value, 0, 1L << 52));
     } else if (name == "--wait") {
       options.wait_s = number(name, value, 0.1, 3600);
     } else {

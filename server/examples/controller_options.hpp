@@ -1,6 +1,7 @@
 // Command line of quell-controller.
 #pragma once
 
+#include <cstdint>
 #include <filesystem>
 #include <optional>
 #include <span>
@@ -32,6 +33,11 @@ struct ControllerOptions {
   int streams = 1;                ///< concurrent streams of the same path
   long stop_after_segments = -1;  ///< leave without the end segment after this many
   double wait_s = 10;             ///< for the service and for each reply
+  /// --simulate-plant: true plants (C1, or {"plants": [...]} by axis) that execute the command.
+  std::optional<std::filesystem::path> simulate_plant;
+  double noise_std = 0;          ///< --noise: measurement noise, position units
+  long delay_samples = 0;        ///< --delay-samples: measurement delay
+  std::uint64_t noise_seed = 1;  ///< --noise-seed
 };
 
 /// Throws UsageError.

@@ -16,7 +16,7 @@ StreamSettings stream_settings_from_json(const nlohmann::json& options, double s
   settings.sample_time_s = sample_time_s;
   if (options.is_null()) return settings;
   const JsonNode node(options, root);
-  node.expect_object({"spline", "lookahead", "limits", "initial_conditions"});
+  node.expect_object({"spline", "lookahead", "limits", "initial_conditions", "learning"});
   if (const auto spline = node.optional("spline")) {
     // A stream has no end to place knots against: only a uniform spacing makes sense.
     spline->expect_object({"degree", "knot_spacing_samples"});
@@ -41,6 +41,26 @@ StreamSettings stream_settings_from_json(const nlohmann::json& options, double s
     settings.initial_derivatives = detail::read_initial_conditions(*initial);
   }
   return settings;
+}
+
+StreamLearning stream_learning_from_json(const nlohmann::json& options, const std::string& root) {
+  StreamLearning learning;
+  if (!options.is_object()) return learning;
+  const auto section = JsonNode(options, root).optional("learning");
+  if (!section) return learning;
+  section->expect_object({"online", "refit_samples", "delay_samples"});
+  if (const auto online = section->optional("online")) {
+    if (!online->value().is_boolean()) online->fail("must be true or false");
+    learning.online = online->value().get<bool>();
+  }
+  if (const auto refit = section->optional("refit_samples")) {
+    learning.refit_samples =
+        static_cast<long>(refit->integer(100, static_cast<std::int64_t>(kMaxSamplesPerAxis)));
+  }
+  if (const auto delay = section->optional("delay_samples")) {
+    learning.delay_samples = static_cast<long>(delay->integer(0, 10'000));
+  }
+  return learning;
 }
 
 }  // namespace quell::codec

@@ -78,7 +78,16 @@ struct Controller::Impl {
     }
     arrived.notify_all();
   }};
-  MatchTracker plant_matches, request_matches, segment_matches;
+  std::map<std::string, std::deque<MeasurementStatus>> statuses;
+  Inbound<MeasurementStatus> status_listener{[this](MeasurementStatus status) {
+    {
+      const std::lock_guard lock(mutex);
+      const std::string id = status.stream_id();
+      statuses[id].push_back(std::move(status));
+    }
+    arrived.notify_all();
+  }};
+  MatchTracker plant_matches, request_matches, segment_matches, measurement_matches;
 
   explicit Impl(const DdsConfig& config) : participant(config) {
     participant.reader(Topic::kResults, &result_listener);
@@ -86,12 +95,15 @@ struct Controller::Impl {
     plant_writer = participant.writer(Topic::kPlants, &plant_matches);
     request_writer = participant.writer(Topic::kRequests, &request_matches);
     segment_writer = participant.writer(Topic::kTrajectory, &segment_matches);
+    participant.reader(Topic::kMeasurementStatus, &status_listener);
+    measurement_writer = participant.writer(Topic::kMeasurements, &measurement_matches);
   }
 
   Participant participant;  // after the listeners: deleted before them
   fdds::DataWriter* plant_writer = nullptr;
   fdds::DataWriter* request_writer = nullptr;
   fdds::DataWriter* segment_writer = nullptr;
+  fdds::DataWriter* measurement_writer = nullptr;
 };
 
 Controller::Controller(const DdsConfig& config) : impl_(std::make_unique<Impl>(config)) {}
@@ -107,7 +119,9 @@ bool Controller::wait_for_service(std::chrono::milliseconds timeout) {
          impl_->command_listener.wait_matched(left()) &&
          impl_->plant_matches.wait_for_count(1, left()) &&
          impl_->request_matches.wait_for_count(1, left()) &&
-         impl_->segment_matches.wait_for_count(1, left());
+         impl_->segment_matches.wait_for_count(1, left()) &&
+         impl_->status_listener.wait_matched(left()) &&
+         impl_->measurement_matches.wait_for_count(1, left());
 }
 
 bool Controller::publish_plant(const PlantModel& plant, std::chrono::milliseconds timeout) {
@@ -149,6 +163,20 @@ std::optional<CommandSegment> Controller::next_command(
   if (arrived) *arrived = queue.front().at;
   queue.pop_front();
   return segment;
+}
+
+bool Controller::send_measurement(const MeasurementSegment& segment) {
+  return impl_->measurement_writer->write(const_cast<MeasurementSegment*>(&segment));
+}
+
+std::optional<MeasurementStatus> Controller::next_measurement_status(
+    const std::string& stream_id, std::chrono::milliseconds timeout) {
+  std::unique_lock lock(impl_->mutex);
+  auto& queue = impl_->statuses[stream_id];
+  if (!impl_->arrived.wait_for(lock, timeout, [&] { return !queue.empty(); })) return std::nullopt;
+  MeasurementStatus status = std::move(queue.front());
+  queue.pop_front();
+  return status;
 }
 
 }  // namespace quell::dds

@@ -110,8 +110,10 @@ struct DdsFront::Impl {
                 options.match_wait),
         commands(participant.writer(Topic::kCommands, &command_matches), command_matches,
                  options.match_wait),
+        measurement_status(participant.writer(Topic::kMeasurementStatus, &status_matches),
+                           status_matches, options.match_wait),
         requests(service, results, metrics),
-        streams(service, commands, metrics,
+        streams(service, commands, measurement_status, metrics,
                 {.stream_timeout = options.stream_timeout,
                  .threads = options.stream_threads,
                  .max_streams = options.max_streams}) {}
@@ -125,12 +127,15 @@ struct DdsFront::Impl {
   // Listeners before the participant: its entities are deleted before their listeners.
   MatchTracker result_matches;
   MatchTracker command_matches;
+  MatchTracker status_matches;
   Listener request_listener;
   Listener plant_listener;
   Listener trajectory_listener;
+  Listener measurement_listener;
   Participant participant;
   ReplyWriter results;
   ReplyWriter commands;
+  ReplyWriter measurement_status;
   // After the participant: stopped (joined) before the writers they use are deleted.
   RequestHandler requests;
   StreamRouter streams;
@@ -167,7 +172,14 @@ void DdsFront::Impl::start() {
       streams.on_writer_gone(rtps::iHandle2GUID(info.last_publication_handle));
     }
   };
+  measurement_listener.data = [this](fdds::DataReader* reader) {
+    take_all<MeasurementSegment>(
+        reader, [this](MeasurementSegment segment, const fdds::SampleInfo& info) {
+          streams.on_measurement(std::move(segment), rtps::iHandle2GUID(info.publication_handle));
+        });
+  };
   participant.reader(Topic::kPlants, &plant_listener);
+  participant.reader(Topic::kMeasurements, &measurement_listener);
   participant.reader(Topic::kRequests, &request_listener);
   participant.reader(Topic::kTrajectory, &trajectory_listener);
 
@@ -202,7 +214,8 @@ void DdsFront::Impl::stop() {
   // The participant's threads may still call back until Impl is destroyed: from here on the
   // listeners drop what arrives, and no callback is inside the router or the request handler
   // when they stop (a segment answered on the listener thread, a writer that left).
-  for (Listener* listener : {&request_listener, &plant_listener, &trajectory_listener})
+  for (Listener* listener :
+       {&request_listener, &plant_listener, &trajectory_listener, &measurement_listener})
     listener->close();
   requests.stop();
   streams.stop();

@@ -44,14 +44,19 @@ const char* topic_name(Topic topic) {
       return "quell/trajectory";
     case Topic::kCommands:
       return "quell/commands";
+    case Topic::kMeasurements:
+      return "quell/measurements";
+    case Topic::kMeasurementStatus:
+      return "quell/measurement_status";
   }
   return "";
 }
 
 namespace {
 
-constexpr std::array kTopics{Topic::kPlants, Topic::kRequests, Topic::kResults, Topic::kTrajectory,
-                             Topic::kCommands};
+constexpr std::array kTopics{Topic::kPlants,           Topic::kRequests, Topic::kResults,
+                             Topic::kTrajectory,       Topic::kCommands, Topic::kMeasurements,
+                             Topic::kMeasurementStatus};
 
 fdds::TypeSupport type_of(Topic topic) {
   switch (topic) {
@@ -65,6 +70,10 @@ fdds::TypeSupport type_of(Topic topic) {
       return fdds::TypeSupport(new quell::dds::TrajectorySegmentPubSubType());
     case Topic::kCommands:
       return fdds::TypeSupport(new quell::dds::CommandSegmentPubSubType());
+    case Topic::kMeasurements:
+      return fdds::TypeSupport(new quell::dds::MeasurementSegmentPubSubType());
+    case Topic::kMeasurementStatus:
+      return fdds::TypeSupport(new quell::dds::MeasurementStatusPubSubType());
   }
   throw std::logic_error("unknown topic");
 }

@@ -1,18 +1,26 @@
 #include "stream_router.hpp"
 
+#include <sys/resource.h>
+#include <sys/syscall.h>
+#include <unistd.h>
+
 #include "quell/service/log.hpp"
 
 namespace quell::dds {
 
 namespace rtps = eprosima::fastrtps::rtps;
 
-StreamRouter::StreamRouter(service::Service& service, ReplyWriter& commands, DdsMetrics& metrics,
+StreamRouter::StreamRouter(service::Service& service, ReplyWriter& commands,
+                           ReplyWriter& measurement_status, DdsMetrics& metrics,
                            StreamRouterOptions options)
     : service_(service),
       commands_(commands),
+      measurement_status_(measurement_status),
       metrics_(metrics),
       options_(options),
       pool_(options_.threads) {
+  // The fit thread yields to the stream threads (nice 10): a fit must not delay a reply.
+  fits_.post([] { setpriority(PRIO_PROCESS, static_cast<id_t>(syscall(SYS_gettid)), 10); });
   sweeper_ = std::thread([this] { sweep(); });
 }
 
@@ -22,6 +30,7 @@ void StreamRouter::stop() {
   if (sweeper_.joinable()) sweeper_.join();
   pool_.stop();
   waiter_.stop();
+  fits_.stop();
 }
 
 std::size_t StreamRouter::open_streams() const {
@@ -158,6 +167,44 @@ void StreamRouter::close(const std::string& id, const std::string& why) {
     CommandSegment reply = stream.session->close(why);
     commands_.publish(reply, stream.writer.guidPrefix, false, "stream", id);
     service::log_line("info", {{"event", "stream_closed"}, {"stream", id}, {"reason", why}});
+  });
+}
+
+void StreamRouter::on_measurement(MeasurementSegment segment, const rtps::GUID_t& writer) {
+  std::shared_ptr<StreamSession> session;
+  std::shared_ptr<StrandPool::Strand> strand;
+  {
+    const std::lock_guard lock(mutex_);
+    const auto found = streams_.find(segment.stream_id());
+    if (found != streams_.end()) {
+      session = found->second.session;
+      strand = found->second.strand;
+    }
+  }
+  auto shared = std::make_shared<MeasurementSegment>(std::move(segment));
+  if (!session) {
+    pool_.post(StrandPool::strand(), [this, shared, writer] {
+      MeasurementStatus status;
+      status.stream_id(shared->stream_id());
+      status.first_sample(shared->first_sample());
+      status.status("unknown_stream");
+      status.error_field("stream_id");
+      status.message("no open stream with this id");
+      measurement_status_.publish(status, writer.guidPrefix, true, "measurement",
+                                  status.stream_id());
+    });
+    return;
+  }
+  pool_.post(strand, [this, session, shared, writer] {
+    const auto run = [this](std::function<void()> fit) { fits_.post(std::move(fit)); };
+    if (std::optional<MeasurementStatus> refused = session->measure(*shared, run)) {
+      service::log_line("warning", {{"event", "measurement_refused"},
+                                    {"stream", refused->stream_id()},
+                                    {"field", refused->error_field()},
+                                    {"message", refused->message()}});
+      measurement_status_.publish(*refused, writer.guidPrefix, true, "measurement",
+                                  refused->stream_id());
+    }
   });
 }
 

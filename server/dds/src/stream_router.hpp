@@ -35,8 +35,8 @@ struct StreamRouterOptions {
 
 class StreamRouter {
  public:
-  StreamRouter(service::Service& service, ReplyWriter& commands, DdsMetrics& metrics,
-               StreamRouterOptions options);
+  StreamRouter(service::Service& service, ReplyWriter& commands, ReplyWriter& measurement_status,
+               DdsMetrics& metrics, StreamRouterOptions options);
   ~StreamRouter() { stop(); }
   StreamRouter(const StreamRouter&) = delete;
   StreamRouter& operator=(const StreamRouter&) = delete;
@@ -46,6 +46,9 @@ class StreamRouter {
   /// segments wait in the reader); the others are queued for the stream threads.
   void on_segment(TrajectorySegment segment, const eprosima::fastrtps::rtps::GUID_t& writer,
                   bool more_waiting = false);
+  /// A measurement for a learning stream: taken on the stream's strand after the segments
+  /// queued before it; a refusal is answered on quell/measurement_status.
+  void on_measurement(MeasurementSegment segment, const eprosima::fastrtps::rtps::GUID_t& writer);
   /// That writer is gone: its streams are closed.
   void on_writer_gone(const eprosima::fastrtps::rtps::GUID_t& writer);
 
@@ -77,6 +80,7 @@ class StreamRouter {
 
   service::Service& service_;
   ReplyWriter& commands_;
+  ReplyWriter& measurement_status_;
   DdsMetrics& metrics_;
   const StreamRouterOptions options_;
 
@@ -89,6 +93,9 @@ class StreamRouter {
   // Threads last: started after, joined before the members they use.
   StrandPool pool_;
   TaskQueue waiter_;  ///< first replies that wait for the controller's reader to be matched
+  /// Model fits of learning streams (50-300 ms each, at most one per axis in flight), at a
+  /// lower priority than the stream threads.
+  TaskQueue fits_;
   std::thread sweeper_;
 };
 

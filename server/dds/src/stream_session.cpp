@@ -78,6 +78,7 @@ CommandSegment StreamSession::answer(const TrajectorySegment& segment, std::stri
   reply.first_sample(emitted_);
   reply.delay_samples(axes_.empty() ? 0 : static_cast<std::int32_t>(axes_.front().delay_samples()));
   reply.status(std::move(status));
+  if (learning_) reply.model_revision(learning_->revision_of(emitted_ > 0 ? emitted_ - 1 : 0));
   return reply;
 }
 
@@ -100,6 +101,8 @@ void StreamSession::open(const TrajectorySegment& first, const codec::PlantResol
   StreamSettings settings =
       codec::stream_settings_from_json(options, first.sample_time_s(), "options_json");
   apply_typed_lookahead(first.lookahead(), options, settings);
+  const codec::StreamLearning learning = codec::stream_learning_from_json(options, "options_json");
+  if (!learning.online) settings.history_s = 0;  // no command history, no per-segment work
   std::vector<quell::PlantModel> models;
   for (std::size_t a = 0; a < first.axes().size(); ++a) {
     models.push_back(resolve_plant(first.axes()[a], indexed("axes", a), plants));
@@ -119,8 +122,12 @@ void StreamSession::open(const TrajectorySegment& first, const codec::PlantResol
       throw error.at(indexed("axes", a) + ".plant");
     }
   }
+  std::unique_ptr<StreamLearning> learner;
+  if (learning.online)
+    learner = std::make_unique<StreamLearning>(models, learning, first.sample_time_s());
   sample_time_s_ = first.sample_time_s();
   axes_ = std::move(axes);
+  learning_ = std::move(learner);
 }
 
 void StreamSession::check_samples(const TrajectorySegment& segment) const {
@@ -168,7 +175,10 @@ CommandSegment StreamSession::process(const TrajectorySegment& segment,
     if (segment.sequence_number() == 0) open(segment, plants);
     check_samples(segment);
   } catch (const InvalidInput& error) {
-    if (segment.sequence_number() == 0) axes_.clear();  // segment 0 may be sent again
+    if (segment.sequence_number() == 0) {  // segment 0 may be sent again
+      axes_.clear();
+      learning_.reset();
+    }
     CommandSegment reply = answer(segment, "invalid");
     reply.error_field(error.field());
     reply.message(error.problem());
@@ -177,6 +187,8 @@ CommandSegment StreamSession::process(const TrajectorySegment& segment,
   ++expected_sequence_;
   build_ahead_ = segment.sequence_number() > 0;
 
+  // Models refined since the last segment take over from the next window on.
+  if (learning_) learning_->apply(axes_);
   std::vector<std::vector<double>> commands(axes_.size());
   for (std::size_t a = 0; a < axes_.size(); ++a) {
     const std::vector<double>& desired = segment.samples()[a];
@@ -193,6 +205,10 @@ CommandSegment StreamSession::process(const TrajectorySegment& segment,
   }
   CommandSegment reply = answer(segment, segment.end() ? "finished" : "ok");
   emitted_ += commands.front().size();
+  if (learning_) {
+    learning_->on_commands(commands);
+    reply.model_revision(learning_->revision_of(emitted_ > 0 ? emitted_ - 1 : 0));
+  }
   reply.commands(std::move(commands));
   if (segment.end()) ended_ = true;
   return reply;
@@ -200,6 +216,8 @@ CommandSegment StreamSession::process(const TrajectorySegment& segment,
 
 bool StreamSession::work_ahead() {
   if (ended_) return false;
+  // A refined model (its state rebuilt over 3 s of command, ~1-2 ms) in the gap after a reply.
+  if (learning_ && learning_->apply(axes_)) return true;
   // First the windows whose samples have arrived: the next segment needs them.
   for (StreamingCompensator& axis : axes_) {
     if (axis.work_ahead(false)) return true;
@@ -222,9 +240,40 @@ bool StreamSession::work_ahead() {
 
 bool StreamSession::wants_work_ahead() {
   if (ended_) return false;
+  if (learning_ && learning_->has_results()) return true;
   for (StreamingCompensator& axis : axes_)
     if (axis.has_work_ahead(build_ahead_)) return true;
   return false;
+}
+
+std::optional<MeasurementStatus> StreamSession::measure(const MeasurementSegment& segment,
+                                                        const StreamLearning::FitRunner& run) {
+  MeasurementStatus status;
+  status.stream_id(stream_id_);
+  status.first_sample(segment.first_sample());
+  if (ended_ || axes_.empty()) {
+    status.status("unknown_stream");
+    status.error_field("stream_id");
+    status.message(ended_ ? "the stream has ended" : "the stream has not been opened");
+    return status;
+  }
+  if (!learning_) {
+    status.status("not_learning");
+    status.error_field("stream_id");
+    status.message(
+        "the stream did not opt into online learning (segment 0 options_json "
+        "{\"learning\": {\"online\": true}})");
+    return status;
+  }
+  try {
+    learning_->on_measurement(segment, run);
+  } catch (const InvalidInput& error) {
+    status.status("invalid");
+    status.error_field(error.field());
+    status.message(error.problem());
+    return status;
+  }
+  return std::nullopt;
 }
 
 CommandSegment StreamSession::close(const std::string& why) {

@@ -3,12 +3,15 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "quell.h"
 #include "quell/codec/json_codec.hpp"
 #include "quell/streaming.hpp"
+#include "stream_learning.hpp"
 
 namespace quell::dds {
 
@@ -18,6 +21,10 @@ class StreamSession {
 
   /// The answer to `segment` (never throws; errors become a status, see quell.idl).
   CommandSegment process(const TrajectorySegment& segment, const codec::PlantResolver& plants);
+  /// Takes a measurement for online learning; a refusal (see quell.idl MeasurementStatus)
+  /// is returned and changes nothing. Fits run through `run`.
+  std::optional<MeasurementStatus> measure(const MeasurementSegment& segment,
+                                           const StreamLearning::FitRunner& run);
   /// The answer when the stream is closed from outside ("closed": timeout, controller gone).
   CommandSegment close(const std::string& why);
 
@@ -41,6 +48,7 @@ class StreamSession {
   std::uint64_t expected_sequence_ = 0;
   double sample_time_s_ = 0;
   std::vector<StreamingCompensator> axes_;
+  std::unique_ptr<StreamLearning> learning_;  ///< only when segment 0 opted in
   std::uint64_t emitted_ = 0;
   std::size_t next_axis_ = 0;  ///< work_ahead() builds for the axes in turn
   bool build_ahead_ = false;   ///< work_ahead() may still build a window before the next segment

@@ -20,7 +20,7 @@ class Controller {
   Controller(const Controller&) = delete;
   Controller& operator=(const Controller&) = delete;
 
-  /// Waits until a service's readers and writers are matched (all four topics a controller
+  /// Waits until a service's readers and writers are matched (all the topics a controller
   /// talks on): false at the timeout.
   bool wait_for_service(std::chrono::milliseconds timeout);
 
@@ -40,6 +40,12 @@ class Controller {
   std::optional<CommandSegment> next_command(
       const std::string& stream_id, std::chrono::milliseconds timeout,
       std::chrono::steady_clock::time_point* arrived = nullptr);
+
+  /// Publishes measured outputs of a learning stream (false if the write failed).
+  bool send_measurement(const MeasurementSegment& segment);
+  /// The next refusal of a measurement of `stream_id` (the service answers refusals only).
+  std::optional<MeasurementStatus> next_measurement_status(const std::string& stream_id,
+                                                           std::chrono::milliseconds timeout);
 
  private:
   struct Impl;

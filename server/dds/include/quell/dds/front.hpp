@@ -4,7 +4,9 @@
 // REST job with the same content give the same result; each result is published once its
 // requester's reader is matched. Streams run on a few stream threads (never behind batch
 // jobs), one core StreamingCompensator per axis. Plants published on quell/plants are stored
-// like REST plants, under their plant_id.
+// like REST plants, under their plant_id. A stream that opted into online learning takes
+// measured outputs on quell/measurements (refusals answered on quell/measurement_status); its
+// model fits run on one low-priority thread.
 #pragma once
 
 #include <chrono>

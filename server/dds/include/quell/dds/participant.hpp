@@ -1,4 +1,4 @@
-// One Fast DDS participant with Quell's five topics, created from the XML profiles of
+// One Fast DDS participant with Quell's seven topics, created from the XML profiles of
 // proto/quell_qos.xml. Deleting it deletes every entity (no /dev/shm leftovers).
 #pragma once
 
@@ -23,7 +23,15 @@ struct DdsConfig {
 /// proto/quell_qos.xml of the source tree, else the installed copy.
 std::filesystem::path default_qos_file();
 
-enum class Topic { kPlants, kRequests, kResults, kTrajectory, kCommands };
+enum class Topic {
+  kPlants,
+  kRequests,
+  kResults,
+  kTrajectory,
+  kCommands,
+  kMeasurements,
+  kMeasurementStatus
+};
 
 /// "quell/plants", ...
 const char* topic_name(Topic topic);
