@@ -11,6 +11,9 @@
 namespace quell {
 namespace {
 
+// A delay estimate is kept when prediction and aligned measurement correlate this well.
+constexpr double kKeptDelayCorrelation = 0.9;
+
 void validate_settings(const OnlineLearningSettings& s) {
   if (!(std::isfinite(s.sample_time_s) && s.sample_time_s > 0))
     throw InvalidInput("sample_time_s", "must be a finite number > 0 s");
@@ -151,7 +154,10 @@ ModelRefinement OnlineModelLearner::run_fit(const FitRequest& r) {
 std::optional<ModalModel> OnlineModelLearner::finish_fit(const ModelRefinement& refinement) {
   running_ = false;
   ++fits_;
-  if (!delay_ && refinement.samples_used > 0) delay_ = refinement.delay.samples;
+  // The first confident estimate is kept: later windows then all use the same alignment.
+  if (!delay_ && refinement.delay_estimated &&
+      refinement.delay.correlation >= kKeptDelayCorrelation)
+    delay_ = refinement.delay.samples;
   if (!(refinement.after.rms < (1 - settings_.min_improvement) * refinement.before.rms))
     return std::nullopt;
   try {

@@ -147,6 +147,9 @@ LinearSystem validated_plant(const PlantModel& plant, double sample_time_s) {
 // The first windows of a stream have layouts no earlier window built; a few ahead suffice to
 // reach the layout that repeats for the rest of the stream.
 constexpr int kWindowsAhead = 4;
+// Coefficients the command history may hold beyond what it needs: it is compacted (in place)
+// when half of this is stale, and one push commits at most a few windows' worth.
+constexpr long kHistorySlack = 1024;
 
 struct StreamingCompensator::Impl {
   StreamSettings settings;
@@ -164,6 +167,10 @@ struct StreamingCompensator::Impl {
       : settings(s),
         plant(discretize_zoh(to_state_space(model), s.sample_time_s)),
         columns(s.degree, s.knot_spacing_samples, s.sample_time_s) {
+    // Room for the whole history once: recording it then allocates nothing.
+    if (history_samples > 0)
+      history.reserve(static_cast<std::size_t>(history_samples / s.knot_spacing_samples +
+                                               2 * (s.degree + 1) + kHistorySlack));
     signals.push_back({0, 1.0, std::nullopt});
     for (int r = 1; r <= 3; ++r)
       if (s.limits.output.by_order[r - 1])
@@ -211,7 +218,7 @@ struct StreamingCompensator::Impl {
     // Columns still active at the oldest sample kept; dropped in large steps, in place.
     const long oldest = std::max(0L, columns.start(engine->committed()) - H);
     const long drop = std::min(columns.first_column(oldest), engine->committed()) - history_base;
-    if (drop > 256) {
+    if (drop > kHistorySlack / 2) {
       history.erase(history.begin(), history.begin() + drop);
       history_base += drop;
     }

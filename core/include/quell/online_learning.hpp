@@ -22,8 +22,9 @@ struct OnlineLearningSettings {
   /// Command samples kept before a window: the current model's estimate of the plant state at
   /// the window start, whose free response is taken out of the measurement (see run_fit).
   long lead_samples = 10000;
-  std::optional<long> delay_samples;  ///< known measurement delay; else the first fit's estimate
-  long max_delay_samples = 200;       ///< search range of that estimate
+  std::optional<long>
+      delay_samples;             ///< known measurement delay; else the first confident estimate
+  long max_delay_samples = 200;  ///< search range of that estimate
   MeasuredQuantity quantity = MeasuredQuantity::kPosition;
   double min_improvement = 0.05;  ///< propose when after.rms < (1 - this) * before.rms
   int max_iterations = 60;        ///< Levenberg-Marquardt steps per fit
