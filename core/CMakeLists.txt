@@ -14,6 +14,8 @@ add_library(quell_core
   src/online_learning.cpp
   src/metrics.cpp
   src/compensate.cpp
+  src/learning_signals.cpp
+  src/learning_refine.cpp
   src/compare.cpp
   src/shapers.cpp
   src/zpetc.cpp)
