@@ -6,7 +6,6 @@
 #include <string>
 
 #include "quell/error.hpp"
-#include "quell/filter.hpp"
 
 namespace quell {
 namespace {
@@ -21,18 +20,11 @@ void validate_settings(const OnlineLearningSettings& s) {
   if (s.refit_samples < 100 || s.refit_samples > s.window_samples)
     throw InvalidInput("refit_samples", "must be from 100 to window_samples (" +
                                             std::to_string(s.window_samples) + ")");
-  if (s.lead_samples < 0) throw InvalidInput("lead_samples", "must be >= 0");
   if (s.delay_samples && (*s.delay_samples < 0 || *s.delay_samples >= s.window_samples / 2))
     throw InvalidInput("delay_samples", "must be from 0 to window_samples / 2");
   if (s.max_delay_samples < 0) throw InvalidInput("max_delay_samples", "must be >= 0");
   if (!(s.min_improvement >= 0 && s.min_improvement < 1))
     throw InvalidInput("min_improvement", "must be in [0, 1)");
-}
-
-/// Deviation-form output u(0) + G (u - u(0)) from rest, G discretized at ts.
-Eigen::VectorXd predict_from_rest(const LinearSystem& g, const Eigen::VectorXd& u) {
-  const Eigen::VectorXd deviation = u.array() - u(0);
-  return (simulate(g, deviation).array() + u(0)).matrix();
 }
 
 }  // namespace
@@ -92,12 +84,11 @@ void OnlineModelLearner::trim() {
     measured_.erase(measured_.begin(), measured_.begin() + excess);
     measured_base_ += excess;
   }
-  // The command the next window needs: from lead samples before it. Without measurements
-  // the command still stays bounded (a backlog of one window).
+  // The command the next window needs; without measurements the command still stays bounded
+  // (a backlog of two windows).
   const long window_start = std::max(measured_base_, measured_end() - keep_measured);
   const long needed_from =
-      std::max({0L, window_start - settings_.lead_samples,
-                command_end() - settings_.lead_samples - 2 * settings_.window_samples});
+      std::max({0L, window_start, command_end() - 2 * settings_.window_samples});
   const long drop = needed_from - command_base_;
   if (drop >= settings_.refit_samples) {
     command_.erase(command_.begin(), command_.begin() + drop);
@@ -114,41 +105,25 @@ FitRequest OnlineModelLearner::next_fit() {
   measured_at_last_fit_ = measured_end();
   const long w1 = measured_end();
   const long w0 = std::max(measured_base_, w1 - settings_.window_samples);
-  const long c0 = std::max(command_base_, w0 - settings_.lead_samples);
   FitRequest r;
   r.start = model_;
-  r.command = Eigen::Map<const Eigen::VectorXd>(command_.data() + (c0 - command_base_), w1 - c0);
+  r.command = Eigen::Map<const Eigen::VectorXd>(command_.data() + (w0 - command_base_), w1 - w0);
   r.measured = Eigen::Map<const Eigen::VectorXd>(measured_.data() + (w0 - measured_base_), w1 - w0);
-  r.lead = w0 - c0;
   r.first_sample = w0;
   r.sample_time_s = settings_.sample_time_s;
   r.options.quantity = settings_.quantity;
   r.options.max_iterations = settings_.max_iterations;
   r.options.delay_samples = delay_;
   r.options.max_delay_samples = settings_.max_delay_samples;
-  r.correction_delay = delay_.value_or(0);
+  // refine_modal_model takes the axis at rest at the first command sample, which holds only
+  // for a window that starts the stream; elsewhere the plant moves there and the modes' free
+  // response from that unknown state is fitted too.
+  r.options.estimate_initial_state = w0 > 0;
   return r;
 }
 
 ModelRefinement OnlineModelLearner::run_fit(const FitRequest& r) {
-  // refine_modal_model takes the axis at rest at the window's first command sample, which
-  // holds only when the window starts the stream. Elsewhere the plant is moving there: its
-  // free response from that state is in the measurement. The current model's estimate of it
-  // (the prediction with the lead-in command minus the prediction from rest at the window
-  // start) is taken out, so only the model's error in that transient is left, decaying over
-  // the window.
-  const long n = r.measured.size();
-  Eigen::VectorXd command = r.command.tail(n);
-  Eigen::VectorXd measured = r.measured;
-  if (r.lead > 0 && r.options.quantity == MeasuredQuantity::kPosition) {
-    const LinearSystem g = discretize_zoh(to_state_space(PlantModel(r.start)), r.sample_time_s);
-    const Eigen::VectorXd with_lead = predict_from_rest(g, r.command).tail(n);
-    const Eigen::VectorXd from_rest = predict_from_rest(g, command);
-    const long d = std::min(r.correction_delay, n);
-    // measured(k + d) belongs to command sample k.
-    measured.tail(n - d) -= (with_lead - from_rest).head(n - d);
-  }
-  return refine_modal_model(r.start, command, measured, r.sample_time_s, r.options);
+  return refine_modal_model(r.start, r.command, r.measured, r.sample_time_s, r.options);
 }
 
 std::optional<ModalModel> OnlineModelLearner::finish_fit(const ModelRefinement& refinement) {

@@ -19,11 +19,8 @@ struct OnlineLearningSettings {
   double sample_time_s = 0;     ///< Ts, s
   long window_samples = 30000;  ///< latest measured samples a fit uses (and all that is kept)
   long refit_samples = 10000;   ///< new measured samples between two fits, <= window_samples
-  /// Command samples kept before a window: the current model's estimate of the plant state at
-  /// the window start, whose free response is taken out of the measurement (see run_fit).
-  long lead_samples = 10000;
-  std::optional<long>
-      delay_samples;             ///< known measurement delay; else the first confident estimate
+  /// Known measurement delay; else the first confident estimate.
+  std::optional<long> delay_samples;
   long max_delay_samples = 200;  ///< search range of that estimate
   MeasuredQuantity quantity = MeasuredQuantity::kPosition;
   double min_improvement = 0.05;  ///< propose when after.rms < (1 - this) * before.rms
@@ -32,15 +29,13 @@ struct OnlineLearningSettings {
 
 /// Everything a fit needs, copied out of the learner (so it can run on another thread).
 struct FitRequest {
-  ModalModel start;  ///< warm start: the current model
-  /// Executed command from `lead` samples before the window to its end.
-  Eigen::VectorXd command;
-  Eigen::VectorXd measured;  ///< measured output over the window (its last samples)
-  long lead = 0;             ///< command samples before the window
+  ModalModel start;          ///< warm start: the current model
+  Eigen::VectorXd command;   ///< executed command over the window
+  Eigen::VectorXd measured;  ///< measured output over the window
   long first_sample = 0;     ///< stream sample of the window's first sample
   double sample_time_s = 0;
+  /// A window after the stream's start begins mid-motion: estimate_initial_state is set.
   RefineOptions options;
-  long correction_delay = 0;  ///< delay assumed when the start transient is taken out
 };
 
 class OnlineModelLearner {
@@ -76,7 +71,7 @@ class OnlineModelLearner {
   int proposals() const { return proposals_; }
   long command_samples() const { return command_end(); }
   long measured_samples() const { return measured_end(); }
-  /// Samples held; bounded by window + lead + a backlog of window samples of command.
+  /// Samples held; bounded by a window of measurements and three of command.
   std::size_t retained_values() const { return command_.size() + measured_.size(); }
 
  private:
