@@ -11,6 +11,7 @@ add_executable(quell_core_tests
   lookahead_test.cpp
   streaming_test.cpp
   stream_update_test.cpp
+  online_learning_test.cpp
   baselines_test.cpp
   compare_test.cpp
   window_limits_test.cpp
