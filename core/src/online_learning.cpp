@@ -20,6 +20,9 @@ void validate_settings(const OnlineLearningSettings& s) {
   if (s.refit_samples < 100 || s.refit_samples > s.window_samples)
     throw InvalidInput("refit_samples", "must be from 100 to window_samples (" +
                                             std::to_string(s.window_samples) + ")");
+  if (s.min_fit_samples < 100 || s.min_fit_samples > s.window_samples)
+    throw InvalidInput("min_fit_samples", "must be from 100 to window_samples (" +
+                                              std::to_string(s.window_samples) + ")");
   if (s.delay_samples && (*s.delay_samples < 0 || *s.delay_samples >= s.window_samples / 2))
     throw InvalidInput("delay_samples", "must be from 0 to window_samples / 2");
   if (s.max_delay_samples < 0) throw InvalidInput("max_delay_samples", "must be >= 0");
@@ -97,7 +100,8 @@ void OnlineModelLearner::trim() {
 }
 
 bool OnlineModelLearner::fit_due() const {
-  return !running_ && measured_end() - measured_at_last_fit_ >= settings_.refit_samples;
+  return !running_ && measured_end() - measured_at_last_fit_ >= settings_.refit_samples &&
+         measured_end() - measured_base_ >= settings_.min_fit_samples;
 }
 
 FitRequest OnlineModelLearner::next_fit() {

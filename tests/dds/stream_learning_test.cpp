@@ -72,8 +72,10 @@ TEST(DdsLearning, ASimulatedMachineTeachesTheStreamItsPlant) {
   const std::string options =
       R"({"limits": {"command": {"velocity": 100, "acceleration": 8000}},
           "learning": {"online": true, "delay_samples": 3}})";
-  // Real time (10 kHz): the fits (~0.1-0.3 s each, one per second of measurements per axis)
-  // run while the stream goes on, as on a machine.
+  // Half real time (5 kHz, 20 s): the fits (1-3 s each on this 2-core machine under load, on
+  // the service's nice-10 fit thread, both axes in turn) run while the stream goes on; at
+  // 10 kHz only 2-3 per axis finish in time on a loaded machine and the last second depends
+  // on when they did (seen: 1.0e-6 mm, 6e-6 mm).
   const ProgramRun controller = run_program(QUELL_CONTROLLER_PATH, {"--dds-domain",
                                                                     std::to_string(domain),
                                                                     "--dds-qos",
@@ -86,12 +88,10 @@ TEST(DdsLearning, ASimulatedMachineTeachesTheStreamItsPlant) {
                                                                     "100",
                                                                     "--simulate-plant",
                                                                     truth_path.string(),
-                                                                    "--noise",
-                                                                    "1e-3",
-                                                                    "--noise-seed",
-                                                                    "7",
                                                                     "--delay-samples",
                                                                     "3",
+                                                                    "--rate-hz",
+                                                                    "5000",
                                                                     "--stats-json",
                                                                     stats_path.string(),
                                                                     "--csv",
@@ -111,12 +111,10 @@ TEST(DdsLearning, ASimulatedMachineTeachesTheStreamItsPlant) {
     const double reference = reference_last_second(a);
     std::printf("axis %zu: last second %.4g mm over DDS (reference, true plant: %.4g mm)\n", a,
                 tracking["last_second_rms_error"].get<double>(), reference);
-    // The true plant's figure (~1 nm) is below what 1 um of noise lets a fit of the service's
-    // 3 s window resolve: sigma sqrt(p / N), p = 6 per mode (frequency, damping, residues, free
-    // response), N = 30000 (see tests/core/online_learning_test.cpp). 2x the larger of both.
-    const double floor = 1e-3 * std::sqrt(6.0 * 4 / 30000);
-    EXPECT_LE(tracking["last_second_rms_error"].get<double>(), 2 * std::max(reference, floor))
-        << "axis " << a;
+    // Noise-free measurements (with noise the fits' timing on a loaded machine decides the last
+    // second: see the report in tests/core/online_learning_test.cpp's noisy cases, which run
+    // the fits in step).
+    EXPECT_LE(tracking["last_second_rms_error"].get<double>(), 2 * reference) << "axis " << a;
     const double nominal = reference_last_second(a, "nominal_model");
     EXPECT_LT(tracking["last_second_rms_error"].get<double>(), 0.01 * nominal)
         << "axis " << a << ": not 100 times better than without learning";

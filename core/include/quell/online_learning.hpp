@@ -19,6 +19,10 @@ struct OnlineLearningSettings {
   double sample_time_s = 0;     ///< Ts, s
   long window_samples = 30000;  ///< latest measured samples a fit uses (and all that is kept)
   long refit_samples = 10000;   ///< new measured samples between two fits, <= window_samples
+  /// Measured samples the first fit waits for, <= window_samples: a fit of 1 s of the seed
+  /// stream with 1 um of noise left the X axis' close 42.5/42.6 Hz pair so far off that the
+  /// look-ahead with it tracked worse than the nominal model (0.18 mm against 0.08 mm).
+  long min_fit_samples = 20000;
   /// Known measurement delay; else the first confident estimate.
   std::optional<long> delay_samples;
   long max_delay_samples = 200;  ///< search range of that estimate

@@ -13,6 +13,7 @@ namespace {
 // One learner per axis keeps a window of measurements and up to three of command: 3 s + 9 s
 // at 10 kHz, 1 MB per axis at most.
 constexpr double kWindowS = 3.0;
+constexpr double kFirstFitS = 2.0;  // see OnlineLearningSettings::min_fit_samples
 
 }  // namespace
 
@@ -23,6 +24,7 @@ StreamLearning::StreamLearning(const std::vector<quell::PlantModel>& models,
       .sample_time_s = sample_time_s,
       .window_samples = std::lround(kWindowS / sample_time_s),
       .refit_samples = options.refit_samples > 0 ? options.refit_samples : second,
+      .min_fit_samples = std::lround(kFirstFitS / sample_time_s),
       .delay_samples = options.delay_samples};
   for (std::size_t a = 0; a < models.size(); ++a) {
     const std::string field = "axes[" + std::to_string(a) + "].plant";
