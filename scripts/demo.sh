@@ -1,9 +1,12 @@
 #!/usr/bin/env bash
 # Set-up and build, then run the service in the foreground with the seed's two Table 1 plants
 # stored and the seed's butterfly job (two axes, 10001 samples) queued, and print the
-# dashboard's URL. Ctrl-C stops it (running jobs finish first).
+# dashboard's URL. Then one learning series runs beside it: quell-controller executes each
+# returned command on a simulated machine whose plants are 5 % / 30 % off Table 1
+# (tests/data/seed_true_plants.json, 1 um measurement noise), posts the measured output, and
+# learns from it four times (dashboard: Learning). Ctrl-C stops it (running jobs finish first).
 #
-#   scripts/demo.sh [--listen HOST:PORT] [--data DIR] [other quell serve options]
+#   scripts/demo.sh [--listen HOST:PORT] [--data DIR] [--no-learn] [other quell serve options]
 #
 # Defaults: 127.0.0.1:8080, build/release/demo-data (kept between runs; the demo job is
 # queued only while the service has no job yet) and DDS on domain 0 with the loopback-only
@@ -18,12 +21,14 @@ quell="$repo_root/build/$preset/bin/quell"
 listen="127.0.0.1:8080"
 data="$repo_root/build/$preset/demo-data"
 dds_domain=0
+learn=1
 extra=()
 while (($# > 0)); do
   case "$1" in
     --listen) listen="${2:?demo.sh: --listen needs HOST:PORT}"; shift 2 ;;
     --data) data="${2:?demo.sh: --data needs a directory}"; shift 2 ;;
     --dds-domain) dds_domain="${2:?demo.sh: --dds-domain needs a number}"; shift 2 ;;
+    --no-learn) learn=0; shift ;;
     *) extra+=("$1"); shift ;;
   esac
 done
@@ -53,6 +58,13 @@ if url="$(sed -n 's/^quell: listening on //p' "$banner")" && [[ -n "$url" ]]; th
   echo "== DDS:             domain $dds_domain (loopback only); try build/$preset/bin/quell-controller --dds-domain $dds_domain"
   echo "== Ctrl-C stops the service."
   echo
+  if ((learn == 1)); then
+    echo "== Learning series on a simulated machine (5 % / 30 % off the model): $url/#/series"
+    "$repo_root/build/$preset/bin/quell-controller" --rest "${url#http://}" \
+      --job "$repo_root/tests/data/seed_butterfly_job.json" --plant-ids seed-stage-x,seed-stage-y \
+      --simulate-plant "$repo_root/tests/data/seed_true_plants.json" --noise 0.001 --runs 4 \
+      --series-json "$data/learning-series.json" 2>&1 | sed 's/^/== learning: /' &
+  fi
 fi
 # wait returns early when a trapped signal arrives: keep waiting until the service has exited.
 status=0

@@ -326,7 +326,24 @@ ModelRefinement refine_modal_model(const ModalModel& start, const Eigen::VectorX
     if (o.quantity == MeasuredQuantity::kPosition) p.array() -= command(0);
     const Eigen::VectorXd model =
         o.quantity == MeasuredQuantity::kAcceleration ? Eigen::VectorXd(p.segment(1, L - 2)) : p;
-    return prediction_error(r.y - model, r.y);
+    Eigen::VectorXd residual = r.y - model;
+    if (o.estimate_initial_state) {
+      // Judged like the fit: the start model's free response from the record's unknown initial
+      // state is fitted too (its forced response is the prediction above), else any refit would
+      // look better than the start model on a record that starts mid-motion.
+      Eigen::MatrixXd raw, cols(residual.size(), 4);
+      Eigen::MatrixXd free(residual.size(), 2 * static_cast<Eigen::Index>(start.modes.size()));
+      for (std::size_t i = 0; i < start.modes.size(); ++i) {
+        mode_columns(r, kTwoPi * start.modes[i].frequency_hz, start.modes[i].damping_ratio, raw,
+                     cols);
+        free.middleCols(2 * static_cast<Eigen::Index>(i), 2) = cols.rightCols(2);
+      }
+      Eigen::CompleteOrthogonalDecomposition<Eigen::MatrixXd> cod;
+      cod.setThreshold(1e-12);
+      cod.compute(free);
+      residual -= free * cod.solve(residual);
+    }
+    return prediction_error(residual, r.y);
   };
 
   // The fit at one delay; the mean squared residual compares delays (their overlaps differ).

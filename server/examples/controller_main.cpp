@@ -16,6 +16,7 @@
 #include "controller_options.hpp"
 #include "quell/dds/controller.hpp"
 #include "quell/dds/convert.hpp"
+#include "rest_series.hpp"
 #include "simulated_machine.hpp"
 
 namespace quell::examples {
@@ -320,7 +321,28 @@ int run_request(dds::Controller& controller, const json& job, const ControllerOp
   return 0;
 }
 
+int run_rest(const ControllerOptions& options) {
+  RestSeriesOptions o;
+  const std::string& address = *options.rest;
+  const std::size_t colon = address.rfind(':');
+  if (colon == std::string::npos) throw UsageError("--rest needs HOST:PORT, got '" + address + "'");
+  o.host = address.substr(0, colon);
+  const long port = std::stol(address.substr(colon + 1));
+  if (port < 1 || port > 65535) throw UsageError("--rest: port must be from 1 to 65535");
+  o.port = static_cast<std::uint16_t>(port);
+  o.job = options.job;
+  o.plant_ids = options.plant_ids;
+  o.true_plants = *options.simulate_plant;
+  o.simulation = {options.noise_std, options.delay_samples, options.noise_seed};
+  o.runs = options.runs;
+  o.send_delay = options.report_delay;
+  o.report_json = options.series_json;
+  o.wait_s = std::max(options.wait_s, 60.0);
+  return run_rest_series(o, std::cout);
+}
+
 int run(const ControllerOptions& options) {
+  if (options.rest) return run_rest(options);
   const json job = read_json(options.job);
   dds::Controller controller(options.dds);
   const auto wait = std::chrono::milliseconds(static_cast<long>(options.wait_s * 1e3));

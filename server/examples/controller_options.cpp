@@ -63,6 +63,18 @@ instead and writes the C3 result.
   --noise STD             Gaussian measurement noise, position units (default 0).
   --delay-samples D       The measurement of command sample k is the output at k - D.
   --noise-seed S          Seed of the noise (default 1).
+
+A learning series over REST (instead of DDS; needs --simulate-plant):
+  --rest HOST:PORT        The service's REST address, e.g. 127.0.0.1:8080. Run 0 posts the
+                          --job file; each run's command is executed on the true plants and
+                          the measured output posted as a measurement; run k posts
+                          {"learn_from": run k-1}. Prints the true RMS error of every run.
+  --runs N                Learning runs after run 0 (default 5).
+  --plant-ids A,B         Run 0 uses these stored plants for its axes (in order): the
+                          refined models become new versions of them.
+  --report-delay          Measurements state their delay (--delay-samples) instead of
+                          leaving it to the service's estimate.
+  --series-json FILE      Write the runs (job and measurement ids, errors) as JSON.
 )";
 }
 
@@ -73,6 +85,10 @@ ControllerOptions parse_controller_options(std::span<const std::string> args) {
   for (std::size_t i = 0; i < args.size(); ++i) {
     const std::string& name = args[i];
     if (name == "-h" || name == "--help") throw UsageError(controller_usage());
+    if (name == "--report-delay") {  // the one flag without a value
+      options.report_delay = true;
+      continue;
+    }
     if (i + 1 >= args.size()) throw UsageError("option " + name + " needs a value");
     const std::string& value = args[++i];
     if (name == "--dds-domain") {
@@ -118,13 +134,28 @@ ControllerOptions parse_controller_options(std::span<const std::string> args) {
       options.delay_samples = whole(name, value, 0, 100'000);
     } else if (name == "--noise-seed") {
       options.noise_seed = static_cast<std::uint64_t>(whole(name, value, 0, 1L << 52));
+    } else if (name == "--rest") {
+      options.rest = value;
+    } else if (name == "--runs") {
+      options.runs = static_cast<int>(whole(name, value, 0, 1000));
+    } else if (name == "--plant-ids") {
+      options.plant_ids.clear();
+      for (std::size_t at = 0; at <= value.size();) {
+        const std::size_t comma = std::min(value.find(',', at), value.size());
+        options.plant_ids.push_back(value.substr(at, comma - at));
+        at = comma + 1;
+      }
+    } else if (name == "--series-json") {
+      options.series_json = value;
     } else if (name == "--wait") {
       options.wait_s = number(name, value, 0.1, 3600);
     } else {
       throw UsageError("unknown option '" + name + "' (see --help)");
     }
   }
-  if (!have_domain) throw UsageError("--dds-domain is required (see --help)");
+  if (options.rest && !options.simulate_plant)
+    throw UsageError("--rest needs --simulate-plant (the machine that runs the series)");
+  if (!have_domain && !options.rest) throw UsageError("--dds-domain is required (see --help)");
   options.dds.name = "quell-controller";
   return options;
 }

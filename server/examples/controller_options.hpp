@@ -7,6 +7,7 @@
 #include <span>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "quell/dds/participant.hpp"
 
@@ -38,6 +39,12 @@ struct ControllerOptions {
   double noise_std = 0;          ///< --noise: measurement noise, position units
   long delay_samples = 0;        ///< --delay-samples: measurement delay
   std::uint64_t noise_seed = 1;  ///< --noise-seed
+  /// --rest HOST:PORT: a learning series over REST instead of DDS (needs --simulate-plant).
+  std::optional<std::string> rest;
+  int runs = 5;                        ///< --runs: learning runs after run 0 (REST)
+  bool report_delay = false;           ///< --report-delay: measurements give --delay-samples
+  std::vector<std::string> plant_ids;  ///< --plant-ids A,B: run 0 uses these stored plants
+  std::optional<std::filesystem::path> series_json;  ///< --series-json: per-run report
 };
 
 /// Throws UsageError.

@@ -36,3 +36,12 @@ target_compile_definitions(quell_integration_tests PRIVATE
   QUELL_CRASHING_PARENT_PATH="$<TARGET_FILE:quell_crashing_parent>")
 add_dependencies(quell_integration_tests quell_crashing_parent)
 gtest_discover_tests(quell_integration_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120)
+
+# A learning series over REST driven by quell-controller's simulated machine (issue 16).
+find_program(QUELL_NODE_FOR_TESTS node)
+if(TARGET quell-controller AND QUELL_NODE_FOR_TESTS)
+  add_test(NAME integration.rest_learning_series
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/rest_series_test.sh $<TARGET_FILE:quell>
+                   $<TARGET_FILE:quell-controller> ${PROJECT_SOURCE_DIR} ${QUELL_NODE_FOR_TESTS})
+  set_tests_properties(integration.rest_learning_series PROPERTIES TIMEOUT 300)
+endif()
