@@ -72,10 +72,11 @@ TEST(DdsLearning, ASimulatedMachineTeachesTheStreamItsPlant) {
   const std::string options =
       R"({"limits": {"command": {"velocity": 100, "acceleration": 8000}},
           "learning": {"online": true, "delay_samples": 3}})";
-  // Half real time (5 kHz, 20 s): the fits (1-3 s each on this 2-core machine under load, on
-  // the service's nice-10 fit thread, both axes in turn) run while the stream goes on; at
+  // Quarter real time (2.5 kHz, 40 s): the fits (1-3 s each on this 2-core machine under load,
+  // on the service's nice-10 fit thread, both axes in turn) run while the stream goes on; at
   // 10 kHz only 2-3 per axis finish in time on a loaded machine and the last second depends
-  // on when they did (seen: 1.0e-6 mm, 6e-6 mm).
+  // on when they did (seen: 1.0e-6 mm, 6e-6 mm); at 5 kHz it failed once while a sanitizer
+  // build ran beside the tests, as CI's does.
   const ProgramRun controller = run_program(QUELL_CONTROLLER_PATH, {"--dds-domain",
                                                                     std::to_string(domain),
                                                                     "--dds-qos",
@@ -91,7 +92,7 @@ TEST(DdsLearning, ASimulatedMachineTeachesTheStreamItsPlant) {
                                                                     "--delay-samples",
                                                                     "3",
                                                                     "--rate-hz",
-                                                                    "5000",
+                                                                    "2500",
                                                                     "--stats-json",
                                                                     stats_path.string(),
                                                                     "--csv",
