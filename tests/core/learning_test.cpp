@@ -163,14 +163,33 @@ struct SeedRun {
   const Eigen::VectorXd& command() const { return result.axes[0].command; }
 };
 
+/// FBS on `model` for the seed's X axis, run on corner 0's truth, within 1.5x of FBS computed
+/// with that truth (learning_reference.py).
+void expect_x_within_1_5_of_true_fbs(const SeedRun& s, const ModalModel& model) {
+  CompensationJob updated = s.job;
+  updated.axes[0].plant = model;
+  const CompensationResult r = compensate(updated);
+  ASSERT_TRUE(r.succeeded());
+  const double bound =
+      1.5 *
+      learning_reference().at("corners").at(0).at("axes").at(0).at("true_fbs_rms").get<double>();
+  EXPECT_LE(true_error(s.truth, r.axes[0], s.job.sample_time_s), bound);
+}
+
+/// The measurement of a late sensor: the value for command sample k is y(k - delay).
+Eigen::VectorXd delayed_by(const Eigen::VectorXd& y, long delay) {
+  Eigen::VectorXd out(y.size());
+  out.head(delay).setConstant(y(0));
+  out.tail(y.size() - delay) = y.head(y.size() - delay);
+  return out;
+}
+
 TEST(Learning, EstimatesAndAlignsAMeasurementDelay) {
   const SeedRun s;
   const Eigen::VectorXd y =
       predict_measurement(s.truth, s.command(), s.job.sample_time_s, MeasuredQuantity::kPosition);
   constexpr long kDelay = 7;  // the measured value for command sample k is y(k - 7)
-  Eigen::VectorXd delayed(y.size());
-  delayed.head(kDelay).setConstant(y(0));
-  delayed.tail(y.size() - kDelay) = y.head(y.size() - kDelay);
+  const Eigen::VectorXd delayed = delayed_by(y, kDelay);
   // Against the model that made the data, the correlation finds the delay and the fit keeps it.
   const ModelRefinement m = refine_modal_model(s.truth, s.command(), delayed, s.job.sample_time_s);
   EXPECT_TRUE(m.delay_estimated);
@@ -198,14 +217,7 @@ TEST(Learning, EstimatesAndAlignsAMeasurementDelay) {
       refine_modal_model(s.model, s.command(), noisy, s.job.sample_time_s, known);
   EXPECT_EQ(m3.delay.samples, kDelay);
   EXPECT_NEAR(m3.after.rms, 1e-3, 1e-4);  // aligned, only the noise is left
-  CompensationJob updated = s.job;
-  updated.axes[0].plant = m3.model;
-  const CompensationResult r = compensate(updated);
-  ASSERT_TRUE(r.succeeded());
-  const double bound =
-      1.5 *
-      learning_reference().at("corners").at(0).at("axes").at(0).at("true_fbs_rms").get<double>();
-  EXPECT_LE(true_error(s.truth, r.axes[0], s.job.sample_time_s), bound);
+  expect_x_within_1_5_of_true_fbs(s, m3.model);
 }
 
 // A machine whose static gain the model cannot follow (0.2 % high, e.g. an encoder scale; the
@@ -219,9 +231,7 @@ TEST(Learning, AGainErrorIsLearnedNotTakenForNoise) {
   const Eigen::VectorXd y =
       predict_measurement(machine, s.command(), s.job.sample_time_s, MeasuredQuantity::kPosition);
   constexpr long kDelay = 2;
-  Eigen::VectorXd measured(y.size());
-  measured.head(kDelay).setConstant(y(0));
-  measured.tail(y.size() - kDelay) = y.head(y.size() - kDelay);
+  Eigen::VectorXd measured = delayed_by(y, kDelay);
   std::mt19937_64 rng(11);
   std::normal_distribution<double> n(0.0, 1e-4);
   for (Eigen::Index k = 0; k < measured.size(); ++k) measured(k) += n(rng);
@@ -264,14 +274,7 @@ TEST(Learning, RefinesFromAnAccelerationMeasurement) {
   o.quantity = MeasuredQuantity::kAcceleration;
   const ModelRefinement m = refine_modal_model(s.model, s.command(), a, s.job.sample_time_s, o);
   EXPECT_LT(m.after.relative, 1e-3) << m.message;
-  CompensationJob updated = s.job;
-  updated.axes[0].plant = m.model;
-  const CompensationResult r = compensate(updated);
-  ASSERT_TRUE(r.succeeded());
-  const double bound =
-      1.5 *
-      learning_reference().at("corners").at(0).at("axes").at(0).at("true_fbs_rms").get<double>();
-  EXPECT_LE(true_error(s.truth, r.axes[0], s.job.sample_time_s), bound);
+  expect_x_within_1_5_of_true_fbs(s, m.model);
 }
 
 TEST(Learning, StartsMidMotionWhenAskedToEstimateTheInitialState) {
