@@ -128,14 +128,10 @@ HttpResponse get_measurement(const Context& context, const std::string& job_id,
 
 HttpResponse get_measurement_plot(const Context& context, const std::string& job_id,
                                   const std::string& measurement_id, const Target& target) {
-  std::size_t max_points = 0;
-  try {
-    max_points = query_size(target, "max_points", context.config.limits.default_plot_points, 2,
-                            context.config.limits.max_plot_points);
-  } catch (const InvalidInput& invalid_query) {
-    return invalid("invalid_query", invalid_query);
-  }
   HttpResponse error;
+  const std::optional<std::size_t> points = plot_max_points(context, target, error);
+  if (!points) return error;
+  const std::size_t max_points = *points;
   const auto job = find_executed_job(context, job_id, "", error);
   if (!job) return error;
   const auto record = context.measurements.load(job_id, measurement_id);

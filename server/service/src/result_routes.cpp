@@ -72,14 +72,10 @@ HttpResponse get_plot(const Context& context, const std::string& id, const std::
     return error_response(404, "not_found", "series",
                           "unknown plot series '" + name + "' (known: " + names + ")");
   }
-  std::size_t max_points = 0;
-  try {
-    max_points = query_size(target, "max_points", context.config.limits.default_plot_points, 2,
-                            context.config.limits.max_plot_points);
-  } catch (const InvalidInput& invalid_query) {
-    return invalid("invalid_query", invalid_query);
-  }
   HttpResponse error;
+  const std::optional<std::size_t> points = plot_max_points(context, target, error);
+  if (!points) return error;
+  const std::size_t max_points = *points;
   const auto result = find_result(context, id, error);
   if (!result) return error;
   std::optional<PlotData> plot;

@@ -7,6 +7,17 @@
 
 namespace quell::service::routes {
 
+std::optional<std::size_t> plot_max_points(const Context& context, const Target& target,
+                                           HttpResponse& error) {
+  try {
+    return query_size(target, "max_points", context.config.limits.default_plot_points, 2,
+                      context.config.limits.max_plot_points);
+  } catch (const InvalidInput& invalid_query) {
+    error = invalid("invalid_query", invalid_query);
+    return std::nullopt;
+  }
+}
+
 std::size_t query_size(const Target& target, const std::string& key, std::size_t fallback,
                        std::size_t min, std::size_t max) {
   const auto found = target.query.find(key);

@@ -88,6 +88,10 @@ HttpResponse get_plot(const Context& context, const std::string& id, const std::
 /// quell::InvalidInput(key, ...) otherwise.
 std::size_t query_size(const Target& target, const std::string& key, std::size_t fallback,
                        std::size_t min, std::size_t max);
+/// The plot endpoints' `max_points` (the configured default and bounds), or a 400 response
+/// (returned through `error`).
+std::optional<std::size_t> plot_max_points(const Context& context, const Target& target,
+                                           HttpResponse& error);
 /// Query parameter `key` as a finite number, `fallback` when absent.
 double query_number(const Target& target, const std::string& key, double fallback);
 /// The body as JSON, or a 400 response (returned through `error`).
