@@ -23,6 +23,8 @@ endif()
 if(QUELL_BUILD_SERVER AND TARGET quell-controller)
   add_subdirectory(dds)
 endif()
+# The README and the room guides: named files exist, the REST example runs.
+add_subdirectory(docs)
 # Packaging (docker/, install rules) and fuzzing of the codec's parsers.
 if(QUELL_BUILD_SERVER AND TARGET quell)
   add_subdirectory(packaging)

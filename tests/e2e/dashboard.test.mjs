@@ -218,6 +218,10 @@ test('submit a job through the form, watch its progress, land on its plots', asy
     assert.ok(s.coloured > 200, `plot ${s.plot} shows no series (${s.coloured} coloured pixels)`);
   }
   await shot('job-result.png', true);
+  // The README's picture: the path and error plots of the seed-sized job (copied by hand to
+  // web/screenshot.png when the dashboard changes; tests/docs checks that the README's
+  // picture exists).
+  await page.locator('.grid-xy').screenshot({ path: path.join(artifacts, 'readme-dashboard.png') });
 
   // Zoom one time plot from the keyboard: every time plot follows (same x range).
   await page.locator('[data-plot="axis-x"] .uplot').focus();
