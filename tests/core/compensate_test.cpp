@@ -3,8 +3,10 @@
 #include <gtest/gtest.h>
 
 #include "quell/error.hpp"
+#include "quell/bspline.hpp"
 #include "quell/filter.hpp"
 #include "quell/job.hpp"
+#include "quell/plant.hpp"
 #include "reference.hpp"
 #include "test_plants.hpp"
 
@@ -136,6 +138,35 @@ TEST(Compensate, InitialConditionsHoldOnTheCommand) {
   const auto z = reference().at("single_mode").at("initial_conditions_z");
   const double v0 = (-3 * u(0) + 4 * u(1) - u(2)) / (2 * ts);
   EXPECT_NEAR(v0, z[1].get<double>(), 2e-3);  // finite differences of a cubic spline, O(ts^2)
+}
+
+TEST(Compensate, NoInitialConditionsIsTheUnconstrainedLeastSquares) {
+  // initial_conditions.derivatives = -1 prescribes nothing (it once read past the end of an
+  // empty vector and crashed the process). Without constraints p* is the plain least-squares
+  // minimum of Eq. 9, so (1) the gradient N~^T e vanishes (computed here densely from the
+  // sampled basis and the plant's adjoint, not from the solver's Gramian), and (2) no
+  // constrained solve (derivatives 0..2) reaches a lower error.
+  CompensationJob job = single_mode_job();
+  job.initial_derivatives = -1;
+  const CompensationResult free = compensate(job);
+  ASSERT_TRUE(free.succeeded()) << free.solver.message;
+  const Eigen::VectorXd& x_d = job.axes[0].desired;
+  const Eigen::VectorXd e = x_d - free.axes[0].predicted_output;
+  const LinearSystem plant = discretize_zoh(to_state_space(job.axes[0].plant), job.sample_time_s);
+  const SampledBasis basis = sample_basis(make_spline(job.spline, static_cast<int>(x_d.size())),
+                                          static_cast<int>(x_d.size()), job.sample_time_s, 0);
+  const Eigen::VectorXd gradient = basis.N().transpose_times(simulate_adjoint(plant, e));
+  const Eigen::VectorXd scale =
+      basis.N().transpose_times(simulate_adjoint(plant, x_d.array() - x_d(0)));
+  EXPECT_LE(gradient.cwiseAbs().maxCoeff(), 1e-9 * scale.cwiseAbs().maxCoeff());
+  for (int order = 0; order <= 2; ++order) {
+    job.initial_derivatives = order;
+    const CompensationResult constrained = compensate(job);
+    ASSERT_TRUE(constrained.succeeded()) << order;
+    EXPECT_LE(free.axes[0].metrics.rms_error,
+              constrained.axes[0].metrics.rms_error * (1 + 1e-12))
+        << "derivatives " << order;
+  }
 }
 
 TEST(Compensate, SettleHoldExtendsTheMoveAndStillsTheAxis) {
