@@ -13,3 +13,9 @@ if(TARGET quell)
                    ${PROJECT_SOURCE_DIR} ${QUELL_NODE_FOR_DOCS})
   set_tests_properties(integration.readme_rest_example PROPERTIES TIMEOUT 120)
 endif()
+if(TARGET quell)
+  add_test(NAME docs.proto_examples
+           COMMAND ${QUELL_NODE_FOR_DOCS} ${CMAKE_CURRENT_SOURCE_DIR}/proto_examples.mjs
+                   $<TARGET_FILE:quell> ${PROJECT_SOURCE_DIR})
+  set_tests_properties(docs.proto_examples PROPERTIES TIMEOUT 120)
+endif()

@@ -15,7 +15,7 @@ const guides = ['README.md', 'core/README.md', 'server/README.md', 'proto/README
   'tests/bench/README.md'];
 const topLevel = new Set(fs.readdirSync(root).filter((e) => !e.startsWith('.') || e === '.ci'));
 const fileLike = /\.(cpp|hpp|h|py|sh|mjs|js|json|yaml|yml|xml|idl|md|txt|csv|cmake|html|css|png|svg)$/;
-const skipped = /[<>{}*$~ ]|^build\/|^\/|^https?:|^-|^(bin|lib|share|include)\//;
+const skipped = /[<>{}*$~ ]|^build\/|^\.\.\/|^\/|^https?:|^-|^(bin|lib|share|include)\//;
 
 function candidates(text) {
   const names = [];
