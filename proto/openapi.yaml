@@ -14,6 +14,8 @@ info:
     method_not_allowed (405, with Allow); already_finished, no_result, not_succeeded (409);
     too_large (413); header_too_large (431); unsupported_media_type (415);
     queue_full, shutting_down (503, with Retry-After); internal (500).
+    too_many_samples names `axes[i].desired` when the desired series alone exceeds
+    `--max-samples`, and `settle_s` when the settle hold makes the axis exceed it.
 
     A refused request changes nothing stored. With `--token-file`, every POST and DELETE
     needs `Authorization: Bearer <token>`; reads stay open.

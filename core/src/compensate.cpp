@@ -390,6 +390,9 @@ void validate(const CompensationJob& job) {
   }
   if (!std::isfinite(job.settle_s) || job.settle_s < 0)
     throw InvalidInput("settle_s", "must be a finite number >= 0 s");
+  // The hold's sample count is an int (and a vector size): refuse what cannot be one.
+  if (job.settle_s / job.sample_time_s > 1e9)
+    throw InvalidInput("settle_s", "a hold of more than 10^9 samples cannot be solved");
   Spline spline;
   try {
     spline = spline_for_horizon(job);

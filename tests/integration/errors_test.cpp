@@ -102,6 +102,22 @@ TEST_F(ErrorsTest, TooManySamples) {
   EXPECT_EQ(error["field"], "axes[0].desired");
 }
 
+// The outside probe's job: 201 samples with settle_s 9999 expanded to 10^7 samples, past
+// --max-samples, and ran (and re-ran after every restart). The hold counts against the budget.
+TEST_F(ErrorsTest, SettleHoldCountsAgainstTheSampleBudget) {
+  json job = tiny_job();
+  job["settle_s"] = 9999;
+  const json error = post_job_error(job.dump());
+  EXPECT_EQ(error["code"], "too_many_samples");
+  EXPECT_EQ(error["field"], "settle_s");
+  EXPECT_THAT(error["message"].get<std::string>(), HasSubstr("at most 500"));
+  // Counted exactly: tiny_job has 201 samples at 1 ms, a 0.3 s hold adds 300: 501 > 500.
+  job["settle_s"] = 0.3;
+  const json over_by_one = post_job_error(job.dump());
+  EXPECT_EQ(over_by_one["field"], "settle_s");
+  EXPECT_THAT(over_by_one["message"].get<std::string>(), HasSubstr("201 + 300 samples"));
+}
+
 TEST_F(ErrorsTest, OutOfRangeSetting) {
   json job = tiny_job();
   job["spline"]["degree"] = 42;

@@ -240,15 +240,22 @@ TEST_F(LearningApiTest, MeasurementOfAJobThatHasNotSucceededIsAConflict) {
   EXPECT_EQ(body_of(refused)["error"]["code"], "not_succeeded");
 }
 
-// A job within the sample budget whose settle hold makes the command longer than the budget:
-// its measurement is refused by the same budget, naming the field.
+// A job run under a larger budget, measured after a restart with a smaller one (a job over the
+// budget, settle hold included, is refused at submission): the measurement is refused by the
+// budget in force, naming the field.
 TEST_F(LearningApiTest, MeasurementOverTheJobBudgetIsRefused) {
-  ServerProcess server(dir_.path() / "data", {"--max-samples", "201"});
-  ASSERT_TRUE(server.started());
   json job = tiny_job();
   job["settle_s"] = 0.05;  // 50 more samples of hold
-  const std::string id = run_job(server, job);
-  const json result = full_result(server, id);
+  std::string id;
+  json result;
+  {
+    ServerProcess first(dir_.path() / "data");
+    ASSERT_TRUE(first.started());
+    id = run_job(first, job);
+    result = full_result(first, id);
+  }
+  ServerProcess server(dir_.path() / "data", {"--max-samples", "201"});
+  ASSERT_TRUE(server.started());
   ASSERT_GT(result["axes"][0]["command"].size(), 201u);
   const json body = {
       {"sample_time_s", 0.001},

@@ -1,4 +1,5 @@
 // /api/v1/jobs: C2 jobs in, queued for the worker pool, status and cancellation.
+#include <cmath>
 #include <map>
 
 #include "quell/codec/json_codec.hpp"
@@ -75,13 +76,24 @@ HttpResponse queue_job(const Context& context, const json& body, QueuedJobExtras
   } catch (const std::invalid_argument& invalid_job) {
     return invalid("invalid_field", invalid_job);
   }
+  // The budget counts what the solver will hold: the desired samples plus the settle hold
+  // (settle_s 9999 on a 201-sample job once expanded to 10^7 samples past the budget).
   const std::size_t max_samples = context.config.limits.max_samples_per_axis;
+  const double hold = std::round(job.settle_s / job.sample_time_s);
   for (std::size_t a = 0; a < job.axes.size(); ++a) {
     const auto samples = static_cast<std::size_t>(job.axes[a].desired.size());
     if (samples > max_samples) {
       return error_response(400, "too_many_samples", indexed("axes", a) + ".desired",
                             "has " + std::to_string(samples) + " samples; this service accepts " +
                                 "at most " + std::to_string(max_samples) + " per axis");
+    }
+    if (static_cast<double>(samples) + hold > static_cast<double>(max_samples)) {
+      return error_response(
+          400, "too_many_samples", "settle_s",
+          "a hold of " + std::to_string(job.settle_s) + " s makes axis '" + job.axes[a].name +
+              "' " + std::to_string(samples) + " + " + std::to_string(std::llround(hold)) +
+              " samples; this service accepts at most " + std::to_string(max_samples) +
+              " per axis");
     }
   }
   json record_extra = json::object();
