@@ -275,12 +275,13 @@ TEST_F(ApiTest, KeepAliveAndPipelining) {
 TEST_F(ApiTest, StaticFilesWithContentTypes) {
   const fs::path web = dir_.path() / "web";
   fs::create_directories(web / "js");
+  fs::create_directories(web / "css");
+  fs::create_directories(web / "vendor");
   const std::map<std::string, std::string> files{{"index.html", "text/html; charset=utf-8"},
                                                  {"js/app.js", "text/javascript; charset=utf-8"},
-                                                 {"style.css", "text/css; charset=utf-8"},
-                                                 {"logo.svg", "image/svg+xml"},
-                                                 {"logo.png", "image/png"},
-                                                 {"data.json", "application/json"}};
+                                                 {"css/style.css", "text/css; charset=utf-8"},
+                                                 {"vendor/logo.svg", "image/svg+xml"},
+                                                 {"screenshot.png", "image/png"}};
   for (const auto& [name, type] : files) std::ofstream(web / name) << "content of " << name;
   ServerProcess server(dir_.path() / "data", {"--web-root", web.string()});
   ASSERT_TRUE(server.started());

@@ -165,7 +165,7 @@ TEST_F(ErrorsTest, UnknownRouteIs404) {
 TEST_F(ErrorsTest, WrongMethodIs405WithAllow) {
   const auto response = server_->request("PUT", "/api/v1/jobs", "{}");
   EXPECT_EQ(response.status, 405);
-  EXPECT_EQ(response.header("allow").value_or(""), "GET, POST");
+  EXPECT_EQ(response.header("allow").value_or(""), "GET, HEAD, POST");
   EXPECT_EQ(error_of(response)["code"], "method_not_allowed");
   EXPECT_EQ(server_->request("POST", "/api/v1/health", "{}").status, 405);
   EXPECT_EQ(server_->request("DELETE", "/api/v1/plants").status, 405);

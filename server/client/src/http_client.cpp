@@ -105,7 +105,7 @@ bool Connection::peer_closed() {
   }
 }
 
-Response Connection::read_response() {
+Response Connection::read_response(bool head_only) {
   std::size_t end = 0;
   while ((end = buffer_.find("\r\n\r\n")) == std::string::npos) {
     if (fill() == 0) throw HttpError("connection closed before a response header");
@@ -128,8 +128,8 @@ Response Connection::read_response() {
     if (colon == std::string::npos) continue;
     response.headers.emplace_back(lower(line.substr(0, colon)), trim(line.substr(colon + 1)));
   }
-  if (response.status == 100) return read_response();  // interim; the real one follows
-  const bool no_body = response.status == 204 || response.status == 304;
+  if (response.status == 100) return read_response(head_only);  // interim; the real one follows
+  const bool no_body = head_only || response.status == 204 || response.status == 304;
   if (const auto length = response.header("content-length"); length && !no_body) {
     const std::size_t size = std::stoul(*length);
     while (buffer_.size() < size) {
@@ -161,7 +161,7 @@ Response Connection::request(const std::string& method, const std::string& targe
   text += "\r\n";
   send_raw(text);
   send_raw(body);
-  return read_response();
+  return read_response(method == "HEAD");
 }
 
 Response request(const std::string& host, std::uint16_t port, const std::string& method,

@@ -40,6 +40,10 @@ std::shared_ptr<Response> to_beast(service::HttpResponse&& from, bool keep_alive
   if (!from.content_type.empty()) response->set(bhttp::field::content_type, from.content_type);
   for (const auto& [name, value] : from.headers) response->set(name, value);
   response->keep_alive(keep_alive);
+  if (from.head_only) {
+    response->content_length(from.body.size());  // what GET would send; no body follows
+    return response;
+  }
   response->body() = std::move(from.body);
   response->prepare_payload();
   return response;

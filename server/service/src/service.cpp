@@ -40,7 +40,10 @@ bool is_json_media_type(std::optional<std::string_view> content_type) {
 
 HttpResponse method_not_allowed(const std::vector<const char*>& allowed) {
   std::string allow;
-  for (const char* method : allowed) allow += (allow.empty() ? "" : ", ") + std::string(method);
+  for (const char* method : allowed) {
+    allow += (allow.empty() ? "" : ", ") + std::string(method);
+    if (std::string_view(method) == "GET") allow += ", HEAD";
+  }
   HttpResponse response = error_response(405, "method_not_allowed", "",
                                          "method not allowed here (allowed: " + allow + ")");
   response.headers.emplace_back("Allow", allow);
@@ -100,11 +103,20 @@ void Service::record(const std::string& method, const std::string& target,
 
 HttpResponse Service::handle(const HttpRequest& request) {
   try {
+    if (request.method == "HEAD") {  // every GET route: its status and headers, no body
+      HttpRequest get = request;
+      get.method = "GET";
+      HttpResponse response = route(get);
+      response.head_only = true;
+      return response;
+    }
     return route(request);
   } catch (const std::exception& error) {
+    // The details (file paths among them) go to the log, not to the client.
     log_line("error",
              {{"event", "handler_failed"}, {"target", request.target}, {"message", error.what()}});
-    HttpResponse response = error_response(500, "internal", "", error.what());
+    HttpResponse response =
+        error_response(500, "internal", "", "internal error; the service log has the details");
     response.route = "error";
     return response;
   }
@@ -116,7 +128,7 @@ HttpResponse Service::submit_job(const nlohmann::json& body) {
     return routes::submit_job(context, body);
   } catch (const std::exception& error) {
     log_line("error", {{"event", "submit_failed"}, {"message", error.what()}});
-    return error_response(500, "internal", "", error.what());
+    return error_response(500, "internal", "", "internal error; the service log has the details");
   }
 }
 

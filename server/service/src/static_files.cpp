@@ -25,6 +25,23 @@ bool is_safe_segment(const std::string& segment) {
                       [](char c) { return c == '/' || c == '\\' || c == '\0'; });
 }
 
+/// Only the built dashboard is served, not whatever else sits in its folder (web/ in a source
+/// tree also holds package.json, .npmrc, node_modules/ and its README): index.html and
+/// screenshot.png at the top, and page assets under css/, js/ and vendor/.
+bool is_dashboard_file(const std::vector<std::string>& parts) {
+  static const std::vector<std::string> top_files{"index.html", "screenshot.png"};
+  static const std::vector<std::string> asset_folders{"css", "js", "vendor"};
+  static const std::vector<std::string> asset_types{".js", ".css", ".svg", ".png", ".ico",
+                                                    ".woff2", ".map"};
+  for (const std::string& part : parts)
+    if (part.empty() || part.front() == '.') return false;
+  if (parts.size() == 1)
+    return std::find(top_files.begin(), top_files.end(), parts[0]) != top_files.end();
+  const std::string extension = fs::path(parts.back()).extension().string();
+  return std::find(asset_folders.begin(), asset_folders.end(), parts[0]) != asset_folders.end() &&
+         std::find(asset_types.begin(), asset_types.end(), extension) != asset_types.end();
+}
+
 bool is_within(const fs::path& root, const fs::path& file) {
   auto r = root.begin();
   auto f = file.begin();
@@ -76,6 +93,7 @@ HttpResponse StaticFiles::serve(const std::vector<std::string>& segments) const 
     }
     return not_found();
   }
+  if (!is_dashboard_file(parts)) return not_found();
   fs::path file = root_;
   for (const std::string& part : parts) {
     if (part.empty() || !is_safe_segment(part)) return not_found();

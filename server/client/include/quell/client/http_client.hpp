@@ -47,7 +47,7 @@ class Connection {
   /// The raw side, for pipelining and malformed requests.
   void send_raw(std::string_view bytes);
   /// Reads one response; `head_only` for responses without a body (HEAD).
-  Response read_response();
+  Response read_response(bool head_only = false);
   /// True when the server has closed the connection (a read returns end of stream).
   bool peer_closed();
 

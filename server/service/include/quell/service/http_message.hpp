@@ -31,6 +31,7 @@ struct HttpResponse {
   std::string body;
   std::string route;       ///< route template for metrics and logs: "/api/v1/jobs/{id}"
   std::string error_code;  ///< the error's code for the log line; empty on success
+  bool head_only = false;  ///< the answer to HEAD: the GET's headers and length, no body
 };
 
 /// `body` serialized, content type application/json.
