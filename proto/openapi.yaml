@@ -13,7 +13,9 @@ info:
     invalid_query, not_applicable (400); unauthorized (401); not_found (404);
     method_not_allowed (405, with Allow); already_finished, no_result, not_succeeded (409);
     too_large (413); header_too_large (431); unsupported_media_type (415);
-    queue_full, shutting_down (503, with Retry-After); internal (500).
+    queue_full, shutting_down (503, with Retry-After); storage_error (507: the data directory
+    took no write, disk full or not writable; nothing was stored); internal (500, details only
+    in the service's log).
     too_many_samples names `axes[i].desired` when the desired series alone exceeds
     `--max-samples`, and `settle_s` when the settle hold makes the axis exceed it.
 
@@ -147,7 +149,7 @@ components:
         error:
           type: object
           properties:
-            code: {type: string, description: 'solver status, solver_error, storage_error or requeue_failed'}
+            code: {type: string, description: 'solver status, solver_error, storage_error (the result could not be written to disk and was not kept) or requeue_failed'}
             message: {type: string}
     Plot:
       description: |

@@ -7,6 +7,7 @@
 #include "quell/service/clock.hpp"
 #include "quell/service/job_record.hpp"
 #include "quell/service/log.hpp"
+#include "quell/store/atomic_file.hpp"
 
 namespace quell::service {
 
@@ -25,7 +26,6 @@ struct JobManager::Entry {
   std::int64_t started_ms = 0;
   json outcome;             ///< the finished job's view (also on disk)
   bool has_result = false;  ///< a C3 result exists (succeeded, or failed by the solver)
-  std::shared_ptr<const json> unwritten_result;  ///< published, still being written to disk
   json annotations;  ///< job_record.hpp: series, plants, learn_from (null: none)
 };
 
@@ -315,32 +315,45 @@ void JobManager::finish(const std::shared_ptr<Entry>& entry, JobStatus status, j
   outcome["result_available"] = result != nullptr;
   json stored = outcome;
   stored["created_ms"] = entry->created_ms;
-  // Published before it is on disk: the job record is durable since the 202, so a crash
-  // before the write below only means the job is solved again on the next start. Waiting for
-  // two more fsyncs (~35 ms each on the test VM) would add that to every round trip.
-  {
-    const std::lock_guard lock(mutex_);
-    entry->status = status;
-    entry->has_result = result != nullptr;
-    entry->unwritten_result = result;
-    entry->progress = outcome.value("progress", 1.0);
-    entry->outcome = std::move(outcome);
-    entry->job.reset();
-  }
-  if (result) cache_result(entry->id, result);
-  notify_finished(entry->id, status);
+  // Stored before it is published: "succeeded" means the result is on disk (two more fsyncs,
+  // ~35 ms each on the test VM, before the status changes). Until then the job is running.
   try {
     store_.put_finished(entry->id,
                         result ? std::optional<std::string>(
                                      result->dump(-1, ' ', false, json::error_handler_t::replace))
                                : std::nullopt,
                         stored);
-  } catch (const std::exception& error) {
-    // Stays unfinished on disk, so it is re-run after a restart; say so now.
+  } catch (const store::StorageError& error) {
     log_line("error", {{"event", "store_failed"}, {"job", entry->id}, {"message", error.what()}});
+    // Not kept: a result that is not on disk would vanish with the process. The job says so;
+    // if even this outcome cannot be written, the job record is still unfinished on disk and
+    // the next start runs it again (and says so in its log and /health).
+    status = JobStatus::kFailed;
+    result.reset();
+    outcome["status"] = status_name(status);
+    outcome["result_available"] = false;
+    outcome.erase("solver");
+    outcome["error"] = {{"code", "storage_error"},
+                        {"message", "the result could not be stored (" + error.reason() +
+                                        "); it was not kept: resubmit the job"}};
+    stored = outcome;
+    stored["created_ms"] = entry->created_ms;
+    try {
+      store_.put_finished(entry->id, std::nullopt, stored);
+    } catch (const store::StorageError& again) {
+      log_line("error", {{"event", "store_failed"}, {"job", entry->id}, {"message", again.what()}});
+    }
   }
-  const std::lock_guard lock(mutex_);
-  entry->unwritten_result.reset();
+  {
+    const std::lock_guard lock(mutex_);
+    entry->status = status;
+    entry->has_result = result != nullptr;
+    entry->progress = outcome.value("progress", 1.0);
+    entry->outcome = std::move(outcome);
+    entry->job.reset();
+  }
+  if (result) cache_result(entry->id, result);
+  notify_finished(entry->id, status);
 }
 
 void JobManager::add_finish_listener(FinishListener listener) {
@@ -449,7 +462,6 @@ std::shared_ptr<const json> JobManager::result(const std::string& id) const {
     const std::lock_guard lock(mutex_);
     const auto found = entries_.find(id);
     if (found == entries_.end() || !found->second->has_result) return nullptr;
-    if (found->second->unwritten_result) return found->second->unwritten_result;
   }
   {
     const std::lock_guard lock(cache_mutex_);

@@ -4,6 +4,7 @@
 #include <cctype>
 
 #include "quell/service/log.hpp"
+#include "quell/store/atomic_file.hpp"
 #include "quell/service/target.hpp"
 #include "routes.hpp"
 
@@ -47,6 +48,18 @@ HttpResponse method_not_allowed(const std::vector<const char*>& allowed) {
   HttpResponse response = error_response(405, "method_not_allowed", "",
                                          "method not allowed here (allowed: " + allow + ")");
   response.headers.emplace_back("Allow", allow);
+  return response;
+}
+
+/// 507 when the data directory cannot take a write (RFC 4918: the server cannot store what
+/// the request needs). Nothing was stored: every store write is atomic.
+HttpResponse storage_refusal(const store::StorageError& error, const std::string& target) {
+  log_line("error", {{"event", "store_failed"}, {"target", target}, {"message", error.what()}});
+  HttpResponse response = error_response(
+      507, "storage_error", "",
+      std::string("the service could not store this request (") + error.reason() +
+          (error.disk_full() ? "); free space in its data directory and retry" : ")"));
+  response.route = "error";
   return response;
 }
 
@@ -111,6 +124,8 @@ HttpResponse Service::handle(const HttpRequest& request) {
       return response;
     }
     return route(request);
+  } catch (const store::StorageError& error) {
+    return storage_refusal(error, request.target);
   } catch (const std::exception& error) {
     // The details (file paths among them) go to the log, not to the client.
     log_line("error",
@@ -126,6 +141,8 @@ HttpResponse Service::submit_job(const nlohmann::json& body) {
   try {
     const routes::Context context{config_, plants_, jobs_, measurements_};
     return routes::submit_job(context, body);
+  } catch (const store::StorageError& error) {
+    return storage_refusal(error, "dds request");
   } catch (const std::exception& error) {
     log_line("error", {{"event", "submit_failed"}, {"message", error.what()}});
     return error_response(500, "internal", "", "internal error; the service log has the details");

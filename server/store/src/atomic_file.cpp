@@ -14,7 +14,7 @@ namespace quell::store {
 namespace {
 
 [[noreturn]] void throw_errno(const std::string& what, const std::filesystem::path& path) {
-  throw std::system_error(errno, std::generic_category(), what + " " + path.string());
+  throw StorageError(errno, std::generic_category(), what + " " + path.string());
 }
 
 // Closes a descriptor on every path out of a function.
@@ -92,20 +92,22 @@ std::optional<std::string> read_file(const std::filesystem::path& path) {
 void remove_file_durably(const std::filesystem::path& path, bool sync) {
   std::error_code error;
   if (!std::filesystem::remove(path, error) && !error) return;  // nothing to remove
-  if (error) throw std::system_error(error, "cannot remove " + path.string());
+  if (error) throw StorageError(error, "cannot remove " + path.string());
   if (sync) fsync_directory(path.parent_path().empty() ? "." : path.parent_path());
 }
 
 void create_directory_durably(const std::filesystem::path& directory, bool sync) {
   if (std::filesystem::is_directory(directory)) return;
-  std::filesystem::create_directories(directory);
+  std::error_code error;
+  std::filesystem::create_directories(directory, error);
+  if (error) throw StorageError(error, "cannot create " + directory.string());
   if (sync) fsync_directory(directory.parent_path().empty() ? "." : directory.parent_path());
 }
 
 void remove_directory_durably(const std::filesystem::path& directory, bool sync) {
   std::error_code error;
   if (std::filesystem::remove_all(directory, error) == 0 && !error) return;
-  if (error) throw std::system_error(error, "cannot remove " + directory.string());
+  if (error) throw StorageError(error, "cannot remove " + directory.string());
   if (sync) fsync_directory(directory.parent_path().empty() ? "." : directory.parent_path());
 }
 

@@ -1,15 +1,28 @@
 // Crash-safe file writes: a reader sees either the old content or the new one, never a torn file.
 #pragma once
 
+#include <cerrno>
 #include <filesystem>
 #include <optional>
 #include <string>
 #include <string_view>
+#include <system_error>
 
 namespace quell::store {
 
+/// A write to the data directory failed (disk full, read-only, removed). what() names the
+/// path, for the log; reason() does not, for clients.
+class StorageError : public std::system_error {
+ public:
+  using std::system_error::system_error;
+  std::string reason() const { return code().message(); }
+  bool disk_full() const {
+    return code() == std::errc::no_space_on_device || code().value() == EDQUOT;
+  }
+};
+
 /// Writes `content` to `path` via `path.tmp-<unique>`: write, fsync, rename, fsync the directory.
-/// Throws std::system_error (with the path in the message) on any failure; the temp file is
+/// Throws StorageError (with the path in the message) on any failure; the temp file is
 /// removed then, and `path` is unchanged. With `sync` false the two fsyncs are skipped: still
 /// atomic and safe against a process crash, but a power loss may lose the last writes.
 void write_file_atomically(const std::filesystem::path& path, std::string_view content,
