@@ -13,7 +13,8 @@ info:
     invalid_query, not_applicable (400); unauthorized (401); not_found (404);
     method_not_allowed (405, with Allow); already_finished, no_result, not_succeeded (409);
     too_large (413); header_too_large (431); unsupported_media_type (415);
-    queue_full, shutting_down (503, with Retry-After); storage_error (507: the data directory
+    queue_full, shutting_down (503, with Retry-After); result_damaged (500: a stored result
+    failed its checksum; not served, run again on the next start); storage_error (507: the data directory
     took no write, disk full or not writable; nothing was stored); internal (500, details only
     in the service's log).
     too_many_samples names `axes[i].desired` when the desired series alone exceeds
@@ -595,6 +596,14 @@ paths:
                   queue_depth: {type: integer}
                   queue_capacity: {type: integer}
                   progress_reporting: {type: boolean, description: 'core reports progress and honours cancel while solving'}
+                  store_at_start:
+                    type: object
+                    description: 'what the start-up check of --data found: finished jobs whose outcome or result was damaged (each runs again from its job record), jobs re-queued, warnings logged'
+                    properties:
+                      damaged_outcomes: {type: integer}
+                      damaged_results: {type: integer}
+                      requeued: {type: integer}
+                      warnings: {type: integer}
   /metrics:
     get:
       summary: Prometheus text metrics (also at /metrics)

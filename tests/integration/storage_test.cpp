@@ -85,5 +85,77 @@ TEST(Storage, WritesThatCannotBeStoredAre507WithoutPaths) {
   EXPECT_EQ(json::parse(server.get("/api/v1/plants").body)["plants"].size(), 0u);
 }
 
+// Runs one tiny job and stops the server; returns the job's id.
+std::string finished_job(const fs::path& data) {
+  ServerProcess server(data);
+  EXPECT_TRUE(server.started());
+  const auto posted = server.post("/api/v1/jobs", tiny_job().dump());
+  EXPECT_EQ(posted.status, 202) << posted.body;
+  const std::string id = json::parse(posted.body).value("id", "");
+  EXPECT_EQ(server.wait_for_job(id).value("status", ""), "succeeded");
+  return id;
+}
+
+void truncate_file(const fs::path& file) {
+  fs::resize_file(file, fs::file_size(file) / 2);
+}
+
+// A truncated outcome made an intact job 404; a truncated result gave a 500 with the raw
+// parser error; start-up reported neither. Now each job runs again and /health counts it.
+TEST(Storage, DamagedOutcomeOrResultRunsTheJobAgainAndIsReported) {
+  for (const char* damaged : {".outcome.json", ".json"}) {
+    TempDir dir;
+    const fs::path data = dir.path() / "data";
+    const std::string id = finished_job(data);
+    const auto intact = read_text(data / "results" / (id + ".json"));
+    truncate_file(data / "results" / (id + damaged));
+    ServerProcess server(data);
+    ASSERT_TRUE(server.started());
+    const json view = server.wait_for_job(id);
+    EXPECT_EQ(view["status"], "succeeded") << damaged;
+    const auto result = server.get("/api/v1/jobs/" + id + "/result");
+    EXPECT_EQ(result.status, 200) << damaged;
+    // The solve is deterministic: the same command as before (solve_ms differs, of course).
+    const json again = json::parse(result.body);
+    EXPECT_EQ(again["job_id"], id) << damaged;
+    EXPECT_EQ(again["axes"][0]["command"], json::parse(intact)["axes"][0]["command"]) << damaged;
+    const json health = json::parse(server.get("/api/v1/health").body)["store_at_start"];
+    EXPECT_EQ(health[std::string(damaged) == ".json" ? "damaged_results" : "damaged_outcomes"], 1)
+        << damaged;
+    EXPECT_EQ(health["requeued"], 1) << damaged;
+    EXPECT_THAT(server.log(), HasSubstr("is damaged")) << damaged;
+    EXPECT_THAT(server.get("/metrics").body, HasSubstr("quell_store_at_start{kind=\"requeued\"} 1"));
+  }
+}
+
+// A result of the right size with a flipped byte is caught by its checksum when it is read:
+// a 500 that says so (no parser message), the job no longer claims a result, and the next
+// start runs it again.
+TEST(Storage, ResultFailingItsChecksumIsNotServed) {
+  TempDir dir;
+  const fs::path data = dir.path() / "data";
+  const std::string id = finished_job(data);
+  const fs::path file = data / "results" / (id + ".json");
+  std::string text = read_text(file);
+  const std::size_t digit = text.find_first_of("123456789", text.find("\"command\""));
+  text[digit] = text[digit] == '1' ? '2' : '1';  // still valid JSON, no longer the result
+  std::ofstream(file, std::ios::binary | std::ios::trunc) << text;
+  {
+    ServerProcess server(data);
+    ASSERT_TRUE(server.started());
+    const auto refused = server.get("/api/v1/jobs/" + id + "/result");
+    EXPECT_EQ(refused.status, 500);
+    EXPECT_EQ(json::parse(refused.body)["error"]["code"], "result_damaged");
+    EXPECT_THAT(refused.body, HasSubstr("checksum"));
+    const json view = json::parse(server.get("/api/v1/jobs/" + id).body);
+    EXPECT_EQ(view["result_available"], false);
+    EXPECT_EQ(view["error"]["code"], "storage_error");
+  }
+  ServerProcess again(data);
+  ASSERT_TRUE(again.started());
+  EXPECT_EQ(again.wait_for_job(id)["status"], "succeeded");
+  EXPECT_EQ(again.get("/api/v1/jobs/" + id + "/result").status, 200);
+}
+
 }  // namespace
 }  // namespace quell::testing

@@ -26,6 +26,7 @@ struct JobManager::Entry {
   std::int64_t started_ms = 0;
   json outcome;             ///< the finished job's view (also on disk)
   bool has_result = false;  ///< a C3 result exists (succeeded, or failed by the solver)
+  std::string result_checksum;  ///< of the stored result, checked when it is read
   json annotations;  ///< job_record.hpp: series, plants, learn_from (null: none)
 };
 
@@ -103,7 +104,9 @@ void JobManager::restore(const std::vector<json>& outcomes, const std::vector<js
       entry->has_result = stored.value("result_available", false);
       entry->progress = stored.value("progress", 1.0);
       entry->outcome = stored;
-      entry->outcome.erase("created_ms");
+      entry->result_checksum = stored.value("result_checksum", std::string());
+      for (const char* internal : {"created_ms", "result_bytes", "result_checksum"})
+        entry->outcome.erase(internal);
       entry->sequence = ++sequence_;
       entries_[entry->id] = std::move(entry);
     } catch (const std::exception& error) {
@@ -317,12 +320,14 @@ void JobManager::finish(const std::shared_ptr<Entry>& entry, JobStatus status, j
   stored["created_ms"] = entry->created_ms;
   // Stored before it is published: "succeeded" means the result is on disk (two more fsyncs,
   // ~35 ms each on the test VM, before the status changes). Until then the job is running.
+  std::string checksum;
   try {
-    store_.put_finished(entry->id,
-                        result ? std::optional<std::string>(
-                                     result->dump(-1, ' ', false, json::error_handler_t::replace))
-                               : std::nullopt,
-                        stored);
+    checksum = store_.put_finished(
+        entry->id,
+        result ? std::optional<std::string>(
+                     result->dump(-1, ' ', false, json::error_handler_t::replace))
+               : std::nullopt,
+        stored);
   } catch (const store::StorageError& error) {
     log_line("error", {{"event", "store_failed"}, {"job", entry->id}, {"message", error.what()}});
     // Not kept: a result that is not on disk would vanish with the process. The job says so;
@@ -348,6 +353,7 @@ void JobManager::finish(const std::shared_ptr<Entry>& entry, JobStatus status, j
     const std::lock_guard lock(mutex_);
     entry->status = status;
     entry->has_result = result != nullptr;
+    entry->result_checksum = checksum;
     entry->progress = outcome.value("progress", 1.0);
     entry->outcome = std::move(outcome);
     entry->job.reset();
@@ -471,7 +477,35 @@ std::shared_ptr<const json> JobManager::result(const std::string& id) const {
       return cache_.front().second;
     }
   }
-  const auto text = store_.load_result(id);
+  std::string checksum;
+  {
+    const std::lock_guard lock(mutex_);
+    const auto found = entries_.find(id);
+    if (found == entries_.end() || !found->second->has_result) return nullptr;
+    checksum = found->second->result_checksum;
+  }
+  std::optional<std::string> text;
+  try {
+    text = store_.load_result(id, checksum);
+  } catch (const store::DamagedFile& damaged) {
+    // Said as it is: the job finished, but what it stored is gone. The next start runs it
+    // again (the store removed its outcome).
+    log_line("error", {{"event", "result_damaged"}, {"job", id}, {"message", damaged.what()}});
+    const std::lock_guard lock(mutex_);
+    const auto found = entries_.find(id);
+    if (found != entries_.end()) {
+      Entry& entry = *found->second;
+      entry.has_result = false;
+      entry.status = JobStatus::kFailed;
+      entry.outcome["status"] = status_name(JobStatus::kFailed);
+      entry.outcome["result_available"] = false;
+      entry.outcome["error"] = {{"code", "storage_error"},
+                                {"message",
+                                 "the stored result was damaged and is not served; the service "
+                                 "runs the job again on its next start, or resubmit it"}};
+    }
+    throw;
+  }
   if (!text) return nullptr;
   auto parsed = std::make_shared<const json>(json::parse(*text));
   cache_result(id, parsed);

@@ -89,7 +89,11 @@ std::vector<std::string> Service::start() {
   plants_.restore(state.plants, state.warnings);
   plants_.restore_versions(state.plant_versions, state.warnings);
   measurements_.restore(state.measurements, state.warnings);
+  startup_ = {{"damaged_outcomes", state.damaged_outcomes},
+              {"damaged_results", state.damaged_results},
+              {"requeued", state.pending.size()}};
   jobs_.restore(state.outcomes, state.pending, state.warnings);
+  startup_["warnings"] = state.warnings.size();
   jobs_.start();
   return std::move(state.warnings);
 }
@@ -126,6 +130,13 @@ HttpResponse Service::handle(const HttpRequest& request) {
     return route(request);
   } catch (const store::StorageError& error) {
     return storage_refusal(error, request.target);
+  } catch (const store::DamagedFile& error) {
+    HttpResponse response = error_response(
+        500, "result_damaged", "",
+        std::string(error.what()) +
+            "; it is not served: the service runs the job again on its next start");
+    response.route = "error";
+    return response;
   } catch (const std::exception& error) {
     // The details (file paths among them) go to the log, not to the client.
     log_line("error",
@@ -170,12 +181,17 @@ HttpResponse Service::route(const HttpRequest& request) {
                                {"workers", gauges.workers},
                                {"queue_depth", gauges.queue_depth},
                                {"queue_capacity", gauges.queue_capacity},
-                               {"progress_reporting", core_reports_progress()}});
+                               {"progress_reporting", core_reports_progress()},
+                               {"store_at_start", startup_}});
   };
   auto metrics = [&] {
     HttpResponse response;
     response.content_type = "text/plain; version=0.0.4; charset=utf-8";
     response.body = metrics_.render(jobs_.gauges());
+    response.body += "# HELP quell_store_at_start What the start-up check of --data found.\n"
+                     "# TYPE quell_store_at_start gauge\n";
+    for (const auto& [kind, count] : startup_.items())
+      response.body += "quell_store_at_start{kind=\"" + kind + "\"} " + count.dump() + "\n";
     return response;
   };
 

@@ -1,6 +1,8 @@
 #include "quell/store/store.hpp"
 
 #include <algorithm>
+#include <cstdint>
+#include <cstdio>
 #include <stdexcept>
 
 #include "quell/store/atomic_file.hpp"
@@ -35,6 +37,18 @@ std::vector<std::string> ids_in(const fs::path& folder, std::string_view suffix)
   }
   std::sort(ids.begin(), ids.end());
   return ids;
+}
+
+/// FNV-1a, 64 bits: finds torn or flipped bytes in a stored result (not an adversary's edits).
+std::string checksum_of(std::string_view text) {
+  std::uint64_t hash = 0xcbf29ce484222325ULL;
+  for (unsigned char c : text) {
+    hash ^= c;
+    hash *= 0x100000001b3ULL;
+  }
+  char out[32];
+  std::snprintf(out, sizeof out, "fnv1a64:%016llx", static_cast<unsigned long long>(hash));
+  return out;
 }
 
 std::optional<nlohmann::json> read_json(const fs::path& path, std::vector<std::string>& warnings) {
@@ -89,11 +103,29 @@ LoadedState Store::load() const {
       state.plants.push_back(std::move(*plant));
     }
   }
-  const std::vector<std::string> finished = ids_in(root_ / kResults, kOutcome);
-  for (const std::string& id : finished) {
-    if (auto outcome = read_json(file(kResults, id, kOutcome), state.warnings)) {
-      state.outcomes.push_back(std::move(*outcome));
+  // A finished job counts as finished only when its outcome parses and the result it names
+  // has the stored size; otherwise it is run again from its job record (the solve is
+  // deterministic), never hidden. The full checksum is checked when a result is read.
+  std::vector<std::string> finished;
+  for (const std::string& id : ids_in(root_ / kResults, kOutcome)) {
+    auto outcome = read_json(file(kResults, id, kOutcome), state.warnings);
+    if (!outcome || !outcome->is_object()) {
+      state.warnings.push_back("the outcome of job " + id + " is damaged: it runs again");
+      ++state.damaged_outcomes;
+      continue;
     }
+    if (outcome->value("result_available", false) && outcome->contains("result_bytes")) {
+      std::error_code error;
+      const auto size = fs::file_size(file(kResults, id, kJson), error);
+      if (error || size != outcome->at("result_bytes").get<std::uintmax_t>()) {
+        state.warnings.push_back("the result of job " + id + " is damaged (" +
+                                 (error ? error.message() : "truncated") + "): it runs again");
+        ++state.damaged_results;
+        continue;
+      }
+    }
+    finished.push_back(id);
+    state.outcomes.push_back(std::move(*outcome));
   }
   for (const std::string& id : ids_in(root_ / kJobs, kJson)) {
     if (std::binary_search(finished.begin(), finished.end(), id)) continue;
@@ -174,14 +206,28 @@ std::optional<nlohmann::json> Store::load_job(const std::string& id) const {
   return nlohmann::json::parse(*text);
 }
 
-void Store::put_finished(const std::string& id, const std::optional<std::string>& result_json,
-                         const nlohmann::json& outcome) const {
-  if (result_json) write_file_atomically(file(kResults, id, kJson), *result_json, sync_);
-  write_file_atomically(file(kResults, id, kOutcome), outcome.dump(), sync_);
+std::string Store::put_finished(const std::string& id,
+                                const std::optional<std::string>& result_json,
+                                const nlohmann::json& outcome) const {
+  nlohmann::json stored = outcome;
+  if (result_json) {
+    write_file_atomically(file(kResults, id, kJson), *result_json, sync_);
+    stored["result_bytes"] = result_json->size();
+    stored["result_checksum"] = checksum_of(*result_json);
+  }
+  write_file_atomically(file(kResults, id, kOutcome), stored.dump(), sync_);
+  return stored.value("result_checksum", std::string());
 }
 
-std::optional<std::string> Store::load_result(const std::string& id) const {
-  return read_file(file(kResults, id, kJson));
+std::optional<std::string> Store::load_result(const std::string& id,
+                                              const std::string& expected_checksum) const {
+  auto text = read_file(file(kResults, id, kJson));
+  if (text && !expected_checksum.empty() && checksum_of(*text) != expected_checksum) {
+    // Its outcome goes, so that the next start runs the job again instead of serving this.
+    remove_file_durably(file(kResults, id, kOutcome), sync_);
+    throw DamagedFile("the stored result of job " + id + " does not match its checksum");
+  }
+  return text;
 }
 
 }  // namespace quell::store

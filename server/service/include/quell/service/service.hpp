@@ -63,6 +63,9 @@ class Service {
   MeasurementRegistry measurements_;
   JobManager jobs_;
   StaticFiles static_files_;
+  /// What start() found in --data: damaged outcomes and results (run again), jobs re-queued,
+  /// warnings logged. Shown in /health and /metrics.
+  nlohmann::json startup_ = nlohmann::json::object();
 };
 
 }  // namespace quell::service

@@ -13,6 +13,7 @@
 #include <filesystem>
 #include <mutex>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -30,6 +31,14 @@ struct LoadedState {
   /// measurement records with their series, any order
   std::vector<nlohmann::json> measurements;
   std::vector<std::string> warnings;  ///< "cannot parse jobs/x.json: ..."
+  int damaged_outcomes = 0;           ///< finished jobs whose outcome did not parse: re-run
+  int damaged_results = 0;            ///< finished jobs whose result was missing or truncated
+};
+
+/// A stored file that is there but not what was written (torn, flipped, truncated).
+class DamagedFile : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
 };
 
 class Store {
@@ -62,9 +71,15 @@ class Store {
   std::optional<nlohmann::json> load_job(const std::string& id) const;
 
   /// Writes the result (if any) first, then the outcome, so an outcome never points at nothing.
-  void put_finished(const std::string& id, const std::optional<std::string>& result_json,
-                    const nlohmann::json& outcome) const;
-  std::optional<std::string> load_result(const std::string& id) const;
+  /// The stored outcome adds the result's size and checksum (result_bytes, result_checksum).
+  /// Returns the checksum (empty without a result).
+  std::string put_finished(const std::string& id, const std::optional<std::string>& result_json,
+                           const nlohmann::json& outcome) const;
+  /// The result text; with `expected_checksum` (the outcome's result_checksum) a result that
+  /// does not match throws DamagedFile, and its outcome is removed so that the next start
+  /// runs the job again.
+  std::optional<std::string> load_result(const std::string& id,
+                                         const std::string& expected_checksum = {}) const;
 
   /// True for ids that are safe as file names: [A-Za-z0-9_-], 1..64 characters.
   static bool is_safe_id(const std::string& id);
