@@ -5,6 +5,7 @@
 #include "job_sections.hpp"
 #include "json_node.hpp"
 #include "quell/codec/limits.hpp"
+#include "quell/error.hpp"
 
 namespace quell::codec {
 
@@ -29,6 +30,17 @@ StreamSettings stream_settings_from_json(const nlohmann::json& options, double s
     }
   }
   if (const auto lookahead = node.optional("lookahead")) {
+    // W and B come from one place: this object (both), or the typed lookahead and the
+    // defaults; so B <= W is checked against the W it goes with.
+    const nlohmann::json& object = lookahead->value();
+    if (object.is_object() && object.value("mode", nlohmann::json()) == "limited") {
+      for (const char* key : {"window_samples", "commit_samples"}) {
+        if (object.contains(key)) continue;
+        throw InvalidInput(detail::join_path(lookahead->path(), key),
+                           "missing: a lookahead in options_json gives both window_samples and "
+                           "commit_samples (or leave it out and use the typed lookahead)");
+      }
+    }
     const Lookahead read = detail::read_lookahead(*lookahead);
     if (read.mode != LookaheadMode::kLimited) {
       lookahead->required("mode").fail("a stream needs mode 'limited'");

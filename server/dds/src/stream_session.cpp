@@ -71,10 +71,10 @@ void apply_typed_lookahead(const StreamLookahead& typed, const nlohmann::json& o
 
 }  // namespace
 
-CommandSegment StreamSession::answer(const TrajectorySegment& segment, std::string status) const {
+CommandSegment StreamSession::answer(std::uint64_t sequence, std::string status) const {
   CommandSegment reply;
   reply.stream_id(stream_id_);
-  reply.sequence_number(segment.sequence_number());
+  reply.sequence_number(sequence);
   reply.first_sample(emitted_);
   reply.delay_samples(axes_.empty() ? 0 : static_cast<std::int32_t>(axes_.front().delay_samples()));
   reply.status(std::move(status));
@@ -114,6 +114,16 @@ void StreamSession::open(const TrajectorySegment& first, const codec::PlantResol
     } catch (const InvalidInput& error) {
       // Core names StreamSettings members (the typed lookahead's) or the plant's fields.
       const std::string& field = error.field();
+      const bool default_commit =
+          first.lookahead().commit_samples() == 0 && !options.contains("lookahead");
+      if (field == "commit_samples" && default_commit) {
+        // B > W, and the client left B at 0: say where B came from.
+        throw InvalidInput("lookahead.commit_samples",
+                           "is 0, and its default " + std::to_string(settings.commit_samples) +
+                               " is more than window_samples " +
+                               std::to_string(settings.window_samples) +
+                               ": give commit_samples from 1 to window_samples");
+      }
       if (field == "window_samples" || field == "commit_samples" ||
           field == "knot_spacing_samples" || field == "degree") {
         throw InvalidInput("lookahead." + field, error.problem());
@@ -163,9 +173,9 @@ void StreamSession::check_samples(const TrajectorySegment& segment) const {
 
 CommandSegment StreamSession::process(const TrajectorySegment& segment,
                                       const codec::PlantResolver& plants) {
-  if (ended_) return answer(segment, "unknown_stream");
+  if (ended_) return answer(segment.sequence_number(), "unknown_stream");
   if (segment.sequence_number() != expected_sequence_) {
-    CommandSegment reply = answer(segment, "out_of_order");
+    CommandSegment reply = answer(segment.sequence_number(), "out_of_order");
     reply.error_field("sequence_number");
     reply.message("expected " + std::to_string(expected_sequence_) + ", got " +
                   std::to_string(segment.sequence_number()));
@@ -179,7 +189,7 @@ CommandSegment StreamSession::process(const TrajectorySegment& segment,
       axes_.clear();
       learning_.reset();
     }
-    CommandSegment reply = answer(segment, "invalid");
+    CommandSegment reply = answer(segment.sequence_number(), "invalid");
     reply.error_field(error.field());
     reply.message(error.problem());
     return reply;
@@ -196,14 +206,14 @@ CommandSegment StreamSession::process(const TrajectorySegment& segment,
     if (status == SolverStatus::kOptimal && segment.end()) status = axes_[a].finish(commands[a]);
     if (status != SolverStatus::kOptimal) {
       ended_ = true;
-      CommandSegment reply =
-          answer(segment, status == SolverStatus::kInfeasible ? "infeasible" : "failed");
+      CommandSegment reply = answer(segment.sequence_number(),
+                                    status == SolverStatus::kInfeasible ? "infeasible" : "failed");
       reply.error_field(indexed("axes", a));
       reply.message(axes_[a].message());
       return reply;
     }
   }
-  CommandSegment reply = answer(segment, segment.end() ? "finished" : "ok");
+  CommandSegment reply = answer(segment.sequence_number(), segment.end() ? "finished" : "ok");
   emitted_ += commands.front().size();
   if (learning_) {
     learning_->on_commands(commands);
@@ -278,11 +288,8 @@ std::optional<MeasurementStatus> StreamSession::measure(const MeasurementSegment
 
 CommandSegment StreamSession::close(const std::string& why) {
   ended_ = true;
-  CommandSegment reply;
-  reply.stream_id(stream_id_);
-  reply.sequence_number(expected_sequence_);
-  reply.first_sample(emitted_);
-  reply.status("closed");
+  // Like every answer of an open stream: the delay W, the next segment's sequence number.
+  CommandSegment reply = answer(expected_sequence_, "closed");
   reply.message(why);
   return reply;
 }

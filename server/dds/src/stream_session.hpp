@@ -42,7 +42,8 @@ class StreamSession {
  private:
   void open(const TrajectorySegment& first, const codec::PlantResolver& plants);
   void check_samples(const TrajectorySegment& segment) const;
-  CommandSegment answer(const TrajectorySegment& segment, std::string status) const;
+  /// The answer to segment `sequence` (delay W once the stream is set up, else 0).
+  CommandSegment answer(std::uint64_t sequence, std::string status) const;
 
   std::string stream_id_;
   std::uint64_t expected_sequence_ = 0;
