@@ -346,6 +346,8 @@ int run(const ControllerOptions& options) {
   const json job = read_json(options.job);
   dds::Controller controller(options.dds);
   const auto wait = std::chrono::milliseconds(static_cast<long>(options.wait_s * 1e3));
+  // Matched before the first write (quell.idl): a volatile writer drops what it writes before
+  // it has matched the service's reader, and that segment or request is never answered.
   if (!controller.wait_for_service(wait)) {
     std::cerr << "error: no Quell service on DDS domain " << options.dds.domain << " within "
               << options.wait_s << " s\n";

@@ -44,6 +44,18 @@ TEST(SchemaTest, JobFilesMatchJobSchema) {
   json bad = json::parse(read_text(kServerData / "tiny_valid_job.json"));
   bad["axes"][0]["desired"][3] = "x";
   EXPECT_THAT(validate_schema(job_schema, bad, files), ::testing::Not(IsEmpty()));
+
+  // A limited look-ahead gives both W and B, as the service requires (job_codec_test).
+  json limited = json::parse(read_text(kServerData / "tiny_valid_job.json"));
+  limited["lookahead"] = {{"mode", "limited"}, {"window_samples", 100}, {"commit_samples", 40}};
+  EXPECT_THAT(validate_schema(job_schema, limited, files), IsEmpty());
+  for (const char* missing : {"window_samples", "commit_samples"}) {
+    json half = limited;
+    half["lookahead"].erase(missing);
+    EXPECT_THAT(validate_schema(job_schema, half, files), ::testing::Not(IsEmpty())) << missing;
+  }
+  limited["lookahead"] = {{"mode", "full"}, {"window_samples", 100}};
+  EXPECT_THAT(validate_schema(job_schema, limited, files), ::testing::Not(IsEmpty()));
 }
 
 TEST(SchemaTest, ServerResponsesMatchPlantAndResultSchemas) {
