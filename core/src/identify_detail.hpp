@@ -86,7 +86,8 @@ Eigen::VectorXd fit_residues(const Poles& poles, const Problem& p, bool unity_dc
 /// Maximum-likelihood refinement (weighted nonlinear least squares over poles and residues,
 /// Levenberg-Marquardt) from the vector-fitting result; poles stay stable. Returns the number
 /// of accepted steps.
-int refine(Poles& poles, Eigen::VectorXd& c, const Problem& p, bool unity_dc_gain);
+int refine(Poles& poles, Eigen::VectorXd& c, const Problem& p, bool unity_dc_gain,
+           const std::function<void(double)>& progress);
 
 /// sum_k w_k^2 |G(x_k) - G_k|^2.
 double weighted_cost(const Poles& poles, const Eigen::VectorXd& c, const Problem& p);

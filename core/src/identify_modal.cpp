@@ -126,7 +126,10 @@ ModalFit fit_modal_model(const FrfData& frf, const FitOptions& options) {
       }
       c = detail::fit_residues(poles, p, options.unity_dc_gain);
     }
-    refinement_steps = detail::refine(poles, c, p, options.unity_dc_gain);
+    const auto step_progress = [&](double f) {
+      if (options.progress) options.progress(0.5 + 0.45 * f);
+    };
+    refinement_steps = detail::refine(poles, c, p, options.unity_dc_gain, step_progress);
   }
   fit.model = detail::to_modal(poles, c, p);
 
@@ -142,6 +145,7 @@ ModalFit fit_modal_model(const FrfData& frf, const FitOptions& options) {
   fit.quality.iterations = relocation.iterations;
   fit.quality.converged = relocation.converged;
   fit.quality.refinement_steps = refinement_steps;
+  if (options.progress) options.progress(1.0);
   return fit;
 }
 

@@ -91,7 +91,8 @@ bool step_poles(const Poles& poles, const Eigen::VectorXd& delta, bool discrete,
 
 }  // namespace
 
-int refine(Poles& poles, Eigen::VectorXd& c, const Problem& p, bool unity_dc_gain) {
+int refine(Poles& poles, Eigen::VectorXd& c, const Problem& p, bool unity_dc_gain,
+           const std::function<void(double)>& progress) {
   double cost = weighted_cost(poles, c, p);
   double lambda = 1e-3;
   int accepted = 0;
@@ -126,6 +127,7 @@ int refine(Poles& poles, Eigen::VectorXd& c, const Problem& p, bool unity_dc_gai
       }
       lambda *= 10;
     }
+    if (progress) progress(static_cast<double>(step + 1) / kMaxSteps);
     if (!improved) break;
   }
   return accepted;

@@ -214,6 +214,7 @@ Poles relocate_poles(const Problem& p, const FitOptions& options, int& iteration
         best = poles;
       }
     }
+    if (options.progress) options.progress(0.5 * iteration / options.max_iterations);
     if (converged) break;
   }
   return best.empty() ? poles : best;

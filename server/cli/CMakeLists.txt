@@ -7,6 +7,7 @@ add_executable(quell
   heap_tuning.cpp
   identify_command.cpp
   main.cpp
+  progress_bar.cpp
   run.cpp
   compensate_command.cpp
   summary.cpp

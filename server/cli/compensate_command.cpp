@@ -10,6 +10,7 @@
 #include <string>
 
 #include "exit_codes.hpp"
+#include "progress_bar.hpp"
 #include "quell/codec/enums.hpp"
 #include "quell/codec/json_codec.hpp"
 #include "quell/error.hpp"
@@ -67,7 +68,11 @@ int run_compensate(const CompensateOptions& options, std::istream& in, std::ostr
     const nlohmann::json job_json = codec::parse_json(read_job_text(options.job_path, in));
     // The CLI has no plant store: any plant_id is unknown.
     const CompensationJob job = codec::job_from_json(job_json, codec::no_stored_plants());
-    result = compensate(job);
+    ProgressBar bar(err, "compensate", stderr_is_terminal());
+    result = compensate(job, [&bar](double fraction) {
+      bar.update(fraction);
+      return true;
+    });
   } catch (const UnreadableInput& error) {
     err << "error: " << error.message << '\n';
     return kExitInvalidInput;

@@ -5,12 +5,14 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <iterator>
 #include <optional>
 #include <sstream>
 #include <stdexcept>
 
 #include "exit_codes.hpp"
+#include "progress_bar.hpp"
 #include "quell/codec/frf_codec.hpp"
 #include "quell/codec/json_codec.hpp"
 #include "quell/error.hpp"
@@ -130,7 +132,7 @@ std::string stem(const std::string& path) {
 
 // A C1 plant object {"name", "model"} or a bare model object: the measured plant and its name.
 codec::FrfPlant identify_json(const nlohmann::json& document, const IdentifyOptions& options,
-                              std::string& name) {
+                              std::string& name, const std::function<void(double)>& progress) {
   if (!document.is_object()) throw InvalidInput("", "expected a C1 plant or model object");
   const bool is_plant = document.contains("model");
   std::string prefix = is_plant ? "model" : "";
@@ -155,7 +157,11 @@ codec::FrfPlant identify_json(const nlohmann::json& document, const IdentifyOpti
   }
   if (options.modes) model["modes"] = *options.modes;
   try {
-    return codec::parse_frf_plant(model);
+    codec::MeasuredModel measured = codec::read_measured_model(model);
+    measured.options.progress = progress;
+    codec::FrfPlant plant = codec::fit_frf_plant(std::move(measured.measurement), measured.options);
+    plant.source = measured.source;
+    return plant;
   } catch (const InvalidInput& error) {
     if (prefix.empty()) throw;
     throw error.at(prefix);
@@ -226,11 +232,14 @@ int run_identify(std::span<const std::string> args, std::istream& in, std::ostre
       return kExitSuccess;
     }
     const std::string text = read_text(options.path, in);
+    ProgressBar bar(err, "identify", stderr_is_terminal());
+    const auto progress = [&bar](double fraction) { bar.update(fraction); };
     if (*options.csv) {
       FrfData frf = codec::frf_from_csv(text, options.columns);
       frf.band_hz = options.band_hz;
       plant = codec::fit_frf_plant(
-          std::move(frf), {.modes = *options.modes, .unity_dc_gain = options.unity_dc_gain});
+          std::move(frf),
+          {.modes = *options.modes, .unity_dc_gain = options.unity_dc_gain, .progress = progress});
       name = options.name.empty() ? stem(options.path) : options.name;
     } else {
       if (options.band_hz || options.unity_dc_gain) {
@@ -238,7 +247,7 @@ int run_identify(std::span<const std::string> args, std::istream& in, std::ostre
             "--band-hz and --unity-dc-gain are for CSV input; give band_hz "
             "and unity_dc_gain in the JSON model"};
       }
-      plant = identify_json(codec::parse_json(text), options, name);
+      plant = identify_json(codec::parse_json(text), options, name, progress);
     }
   } catch (const IdentifyUsageError& error) {
     err << "error: " << error.message << '\n';

@@ -9,6 +9,7 @@
 // final poles give each mode's (frequency_hz, damping_ratio, alpha, beta).
 #pragma once
 
+#include <functional>
 #include <optional>
 #include <utility>
 #include <vector>
@@ -45,6 +46,9 @@ struct FitOptions {
   double tolerance = 1e-10;    ///< stop when no pole moves more than this, relative to |pole|
   bool refine = true;          ///< then minimize the weighted error over poles and residues
                                ///< (maximum likelihood for the weights' noise model)
+  /// Called on the fitting thread with the fraction done (0..1, ends with 1): relocation
+  /// iterations up to 0.5, refinement steps up to 0.95 (each stage may end early).
+  std::function<void(double fraction_done)> progress;
 };
 
 /// Largest M that fit_modal_model accepts.

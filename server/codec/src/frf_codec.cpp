@@ -170,6 +170,7 @@ FrfPlant fit_frf_plant(FrfData measurement, const FitOptions& options) {
   plant.quality = std::move(fit.quality);
   plant.measurement = std::move(measurement);
   plant.options = options;
+  plant.options.progress = nullptr;  // the caller's, not part of the plant
   plant.source = "frf";
   return plant;
 }
