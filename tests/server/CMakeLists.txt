@@ -13,7 +13,10 @@ target_link_libraries(quell_codec_tests PRIVATE quell::codec GTest::gmock GTest:
 gtest_discover_tests(quell_codec_tests DISCOVERY_TIMEOUT 30)
 
 # The program is spawned as a process: exit codes and streams are what a user sees.
-add_executable(quell_cli_tests cli_test.cpp identify_cli_test.cpp progress_cli_test.cpp)
+# progress_bar.cpp is compiled in as well: its rate limit is tested without a program.
+add_executable(quell_cli_tests cli_test.cpp identify_cli_test.cpp progress_cli_test.cpp
+  ${PROJECT_SOURCE_DIR}/server/cli/progress_bar.cpp)
+target_include_directories(quell_cli_tests PRIVATE ${PROJECT_SOURCE_DIR}/server/cli)
 target_link_libraries(quell_cli_tests PRIVATE quell_test_support nlohmann_json::nlohmann_json GTest::gmock
                                               GTest::gtest_main quell_warnings)
 target_compile_definitions(quell_cli_tests PRIVATE

@@ -13,11 +13,14 @@
 #include <numbers>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
+
+#include "progress_bar.hpp"
 
 namespace {
 
@@ -165,6 +168,49 @@ TEST(CliProgress, AnErrorOnATerminalPrintsNoBar) {
   EXPECT_EQ(run.exit_code, 2);
   EXPECT_THAT(run.err, ::testing::StartsWith("error: /nonexistent/job.json: cannot open"));
   EXPECT_EQ(count(run.err, "["), 0u) << run.err;
+}
+
+// The bar itself, on a string stream: rate limit, end of line, erasure.
+TEST(ProgressBar, ManyUpdatesInAMomentDrawTheFirstAndTheLast) {
+  std::ostringstream out;
+  {
+    quell::cli::ProgressBar bar(out, "work", true);
+    for (int i = 0; i <= 10'000; ++i) bar.update(i / 10'000.0);
+  }
+  EXPECT_EQ(count(out.str(), "\rwork ["), 2u) << out.str();
+  EXPECT_THAT(out.str(), ::testing::StartsWith("\rwork [."));
+  EXPECT_THAT(out.str(), EndsWith("] 100 %\n"));
+}
+
+TEST(ProgressBar, UpdatesAreRedrawnAtMostTenTimesASecond) {
+  std::ostringstream out;
+  quell::cli::ProgressBar bar(out, "work", true);
+  const auto start = std::chrono::steady_clock::now();
+  for (int i = 0; i < 50; ++i) {
+    bar.update(i / 100.0);
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const std::size_t draws = count(out.str(), "\rwork [");
+  EXPECT_GE(draws, 3u) << out.str();
+  EXPECT_LE(static_cast<double>(draws), 1 + 10 * seconds) << out.str();
+}
+
+TEST(ProgressBar, AnUnfinishedBarIsErasedAndADisabledOneDrawsNothing) {
+  std::ostringstream out;
+  {
+    quell::cli::ProgressBar bar(out, "work", true);
+    bar.update(0.3);
+  }
+  EXPECT_THAT(out.str(), EndsWith("\r\033[K"));
+  std::ostringstream off;
+  {
+    quell::cli::ProgressBar bar(off, "work", false);
+    bar.update(0.3);
+    bar.update(1.0);
+  }
+  EXPECT_EQ(off.str(), "");
 }
 
 }  // namespace
