@@ -201,7 +201,7 @@ TEST_F(DdsEndSegment, TheAnswerToTheEndSegmentCarriesTheRestOfTheCommand) {
 class DdsClosed : public DdsContract {
  protected:
   int domain() const override { return 62; }
-  std::vector<std::string> serve_args() const override { return {"--dds-stream-timeout", "0.5"}; }
+  std::vector<std::string> serve_args() const override { return {"--dds-stream-timeout", "1"}; }
 };
 
 TEST_F(DdsClosed, ASilentStreamIsClosedUnaskedWithTheNextSequenceNumberAndItsDelay) {
@@ -210,7 +210,7 @@ TEST_F(DdsClosed, ASilentStreamIsClosedUnaskedWithTheNextSequenceNumberAndItsDel
   const dds::CommandSegment second = exchange(segment_of("quiet", 1, path, 200, 600));
   EXPECT_EQ(second.status(), "ok") << second.message();
   EXPECT_EQ(second.commands()[0].size(), 300u);  // 800 received - W
-  // Nothing for 0.5 s: "closed" arrives without a segment to answer.
+  // Nothing for 1 s: "closed" arrives without a segment to answer.
   const auto closed = controller_->next_command("quiet", 10s);
   ASSERT_TRUE(closed.has_value()) << "no close notice";
   EXPECT_EQ(closed->status(), "closed");
