@@ -11,7 +11,7 @@ info:
     path of the offending value (`axes[1].desired[17]`) or "" when the error is not about
     one field. Codes: invalid_json, invalid_field, unknown_plant, too_many_samples,
     invalid_query, not_applicable (400); unauthorized (401); not_found (404);
-    method_not_allowed (405, with Allow); already_finished, no_result, not_succeeded (409);
+    method_not_allowed (405, with Allow); no_result, not_succeeded (409);
     too_large (413); header_too_large (431); unsupported_media_type (415);
     queue_full, shutting_down (503, with Retry-After); result_damaged (500: a stored result
     failed its checksum; not served, run again on the next start); storage_error (507: the data directory
@@ -363,17 +363,20 @@ paths:
         '200': {description: Status, content: {application/json: {schema: {$ref: '#/components/schemas/JobView'}}}}
         '404': {$ref: '#/components/responses/Error404'}
     delete:
-      summary: Cancel a job
+      summary: Cancel a job, or delete a finished one
       description: |
         A queued job is cancelled at once (200). A running job (202) stops at core's next
-        axis or look-ahead window; its result is discarded. A finished job is left as is (409).
+        axis or look-ahead window; its result is discarded. A finished job (succeeded, failed,
+        cancelled) is deleted with its record, result and measurements (204). `quell serve
+        --retention-max-jobs / --retention-max-bytes / --retention-max-age` delete the oldest
+        finished jobs the same way.
       security: [{bearer: []}, {}]
       responses:
         '200': {description: Cancelled, content: {application/json: {schema: {$ref: '#/components/schemas/JobView'}}}}
         '202': {description: Cancelling, content: {application/json: {schema: {$ref: '#/components/schemas/JobView'}}}}
+        '204': {description: Deleted (the job had finished)}
         '401': {$ref: '#/components/responses/Error401'}
         '404': {$ref: '#/components/responses/Error404'}
-        '409': {$ref: '#/components/responses/Error409'}
   /jobs/{id}/result:
     parameters: [{$ref: '#/components/parameters/id'}]
     get:

@@ -104,6 +104,10 @@ int run_serve(std::span<const std::string> args, std::ostream& out, std::ostream
   config.fsync = !options.no_fsync;
   config.limits.max_body_bytes = options.max_body_bytes;
   config.limits.max_samples_per_axis = options.max_samples;
+  config.retention = {.max_jobs = options.retention_max_jobs,
+                      .max_bytes = options.retention_max_bytes,
+                      .max_age = std::chrono::milliseconds(
+                          static_cast<std::int64_t>(options.retention_max_age_seconds * 1000))};
 
   try {
     service::Service service(config);

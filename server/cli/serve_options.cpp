@@ -98,6 +98,27 @@ const std::map<std::string, Setter>& setters() {
        [](ServeOptions& o, const std::string& n, const std::string& v) {
          o.max_samples = static_cast<std::size_t>(parse_integer(n, v, 1, 10'000'000));
        }},
+      {"retention_max_jobs",
+       [](ServeOptions& o, const std::string& n, const std::string& v) {
+         o.retention_max_jobs = static_cast<std::size_t>(parse_integer(n, v, 0, 100'000'000));
+       }},
+      {"retention_max_bytes",
+       [](ServeOptions& o, const std::string& n, const std::string& v) {
+         o.retention_max_bytes = static_cast<std::uint64_t>(parse_integer(n, v, 0, 1LL << 50));
+       }},
+      {"retention_max_age",
+       [](ServeOptions& o, const std::string& n, const std::string& v) {
+         std::size_t used = 0;
+         double seconds = -1;
+         try {
+           seconds = std::stod(v, &used);
+         } catch (const std::exception&) {
+           used = 0;
+         }
+         if (used != v.size() || !(seconds >= 0) || seconds > 3.2e9)
+           throw UsageError(n + " needs seconds >= 0, got '" + v + "'");
+         o.retention_max_age_seconds = seconds;
+       }},
       {"io_threads",
        [](ServeOptions& o, const std::string& n, const std::string& v) {
          o.io_threads = static_cast<int>(parse_integer(n, v, 1, 64));

@@ -22,6 +22,10 @@ struct ServeOptions {
   double grace_seconds = 30;       ///< SIGTERM waits this long for running jobs, s
   std::size_t max_body_bytes = 64u << 20;
   std::size_t max_samples = 2'000'000;  ///< per axis of a REST job
+  /// Retention of finished jobs (0: no limit): the oldest are deleted beyond any of these.
+  std::size_t retention_max_jobs = 0;
+  std::uint64_t retention_max_bytes = 0;
+  double retention_max_age_seconds = 0;
   int io_threads = 1;
   int handler_threads = 2;
   bool preload_seed = false;

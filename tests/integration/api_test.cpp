@@ -212,10 +212,12 @@ TEST_F(ApiTest, CancelQueuedJobIsImmediate) {
   const auto cancelled = server.del("/api/v1/jobs/" + id);
   ASSERT_EQ(cancelled.status, 200) << cancelled.body;
   EXPECT_EQ(body_of(cancelled)["status"], "cancelled");
-  EXPECT_EQ(server.del("/api/v1/jobs/" + id).status, 409);
   const auto result = server.get("/api/v1/jobs/" + id + "/result");
   EXPECT_EQ(result.status, 409);
   EXPECT_EQ(body_of(result)["error"]["code"], "no_result");
+  // A second DELETE deletes the cancelled (finished) job.
+  EXPECT_EQ(server.del("/api/v1/jobs/" + id).status, 204);
+  EXPECT_EQ(server.get("/api/v1/jobs/" + id).status, 404);
   EXPECT_EQ(server.del("/api/v1/jobs/0000000000000000").status, 404);
 }
 

@@ -27,6 +27,8 @@ struct JobManager::Entry {
   json outcome;             ///< the finished job's view (also on disk)
   bool has_result = false;  ///< a C3 result exists (succeeded, or failed by the solver)
   std::string result_checksum;  ///< of the stored result, checked when it is read
+  std::uint64_t stored_bytes = 0;  ///< its record and result on disk, once finished
+  std::int64_t finished_ms = 0;
   json annotations;  ///< job_record.hpp: series, plants, learn_from (null: none)
 };
 
@@ -105,7 +107,9 @@ void JobManager::restore(const std::vector<json>& outcomes, const std::vector<js
       entry->progress = stored.value("progress", 1.0);
       entry->outcome = stored;
       entry->result_checksum = stored.value("result_checksum", std::string());
-      for (const char* internal : {"created_ms", "result_bytes", "result_checksum"})
+      entry->stored_bytes = store_.finished_bytes(entry->id);
+      entry->finished_ms = stored.value("finished_ms", entry->created_ms);
+      for (const char* internal : {"created_ms", "finished_ms", "result_bytes", "result_checksum"})
         entry->outcome.erase(internal);
       entry->sequence = ++sequence_;
       entries_[entry->id] = std::move(entry);
@@ -316,8 +320,10 @@ void JobManager::finish(const std::shared_ptr<Entry>& entry, JobStatus status, j
                         std::shared_ptr<const json> result) {
   outcome["status"] = status_name(status);
   outcome["result_available"] = result != nullptr;
+  const std::int64_t finished_ms = now_unix_ms();
   json stored = outcome;
   stored["created_ms"] = entry->created_ms;
+  stored["finished_ms"] = finished_ms;
   // Stored before it is published: "succeeded" means the result is on disk (two more fsyncs,
   // ~35 ms each on the test VM, before the status changes). Until then the job is running.
   std::string checksum;
@@ -343,6 +349,7 @@ void JobManager::finish(const std::shared_ptr<Entry>& entry, JobStatus status, j
                                         "); it was not kept: resubmit the job"}};
     stored = outcome;
     stored["created_ms"] = entry->created_ms;
+    stored["finished_ms"] = finished_ms;
     try {
       store_.put_finished(entry->id, std::nullopt, stored);
     } catch (const store::StorageError& again) {
@@ -354,12 +361,93 @@ void JobManager::finish(const std::shared_ptr<Entry>& entry, JobStatus status, j
     entry->status = status;
     entry->has_result = result != nullptr;
     entry->result_checksum = checksum;
+    entry->finished_ms = finished_ms;
     entry->progress = outcome.value("progress", 1.0);
     entry->outcome = std::move(outcome);
     entry->job.reset();
   }
   if (result) cache_result(entry->id, result);
+  const std::uint64_t bytes = store_.finished_bytes(entry->id);
+  {
+    const std::lock_guard lock(mutex_);
+    entry->stored_bytes = bytes;
+  }
   notify_finished(entry->id, status);
+  enforce_retention();
+}
+
+RemoveOutcome JobManager::remove(const std::string& id) {
+  {
+    const std::lock_guard lock(mutex_);
+    const auto found = entries_.find(id);
+    if (found == entries_.end()) return RemoveOutcome::kNotFound;
+    if (!is_finished(found->second->status)) return RemoveOutcome::kNotFinished;
+    entries_.erase(found);  // from now on it is unknown; the files follow
+  }
+  {
+    const std::lock_guard lock(cache_mutex_);
+    cache_.remove_if([&](const auto& cached) { return cached.first == id; });
+  }
+  store_.remove_finished(id);
+  const std::lock_guard lock(listeners_mutex_);
+  for (const RemoveListener& listener : remove_listeners_) listener(id);
+  return RemoveOutcome::kRemoved;
+}
+
+std::size_t JobManager::enforce_retention() {
+  const Retention& keep = options_.retention;
+  if (keep.max_jobs == 0 && keep.max_bytes == 0 && keep.max_age.count() == 0) return 0;
+  std::vector<std::string> doomed;
+  {
+    const std::lock_guard lock(mutex_);
+    std::vector<const Entry*> finished;
+    std::uint64_t bytes = 0;
+    for (const auto& [id, entry] : entries_) {
+      if (!is_finished(entry->status)) continue;
+      finished.push_back(entry.get());
+      bytes += entry->stored_bytes;
+    }
+    std::sort(finished.begin(), finished.end(), [](const Entry* a, const Entry* b) {
+      return a->finished_ms != b->finished_ms ? a->finished_ms < b->finished_ms
+                                              : a->sequence < b->sequence;
+    });
+    const std::int64_t oldest_kept = now_unix_ms() - keep.max_age.count();
+    std::size_t count = finished.size();
+    for (const Entry* entry : finished) {  // oldest first
+      const bool too_many = keep.max_jobs > 0 && count > keep.max_jobs;
+      const bool too_big = keep.max_bytes > 0 && bytes > keep.max_bytes;
+      const bool too_old = keep.max_age.count() > 0 && entry->finished_ms < oldest_kept;
+      if (!too_many && !too_big && !too_old) break;
+      doomed.push_back(entry->id);
+      --count;
+      bytes -= entry->stored_bytes;
+    }
+  }
+  std::size_t removed = 0;
+  for (const std::string& id : doomed) {
+    try {
+      if (remove(id) == RemoveOutcome::kRemoved) ++removed;
+    } catch (const std::exception& error) {
+      log_line("error", {{"event", "retention_failed"}, {"job", id}, {"message", error.what()}});
+    }
+  }
+  if (removed > 0) {
+    evicted_ += removed;
+    log_line("info", {{"event", "retention"}, {"deleted_jobs", removed}});
+  }
+  return removed;
+}
+
+void JobManager::add_remove_listener(RemoveListener listener) {
+  const std::lock_guard lock(listeners_mutex_);
+  remove_listeners_.push_back(std::move(listener));
+}
+
+std::uint64_t JobManager::stored_bytes() const {
+  const std::lock_guard lock(mutex_);
+  std::uint64_t bytes = 0;
+  for (const auto& [id, entry] : entries_) bytes += entry->stored_bytes;
+  return bytes;
 }
 
 void JobManager::add_finish_listener(FinishListener listener) {

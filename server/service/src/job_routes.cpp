@@ -165,8 +165,14 @@ HttpResponse delete_job(const Context& context, const std::string& id) {
   switch (context.jobs.cancel(id)) {
     case CancelOutcome::kNotFound:
       return not_found("job", id);
-    case CancelOutcome::kAlreadyFinished:
-      return error_response(409, "already_finished", "", "job '" + id + "' has already finished");
+    case CancelOutcome::kAlreadyFinished: {
+      // A finished job is deleted: record, result and measurements (204, nothing left).
+      if (context.jobs.remove(id) != RemoveOutcome::kRemoved) return not_found("job", id);
+      HttpResponse deleted;
+      deleted.status = 204;
+      deleted.content_type.clear();
+      return deleted;
+    }
     case CancelOutcome::kCancelled:
       return json_response(200, *context.jobs.view(id));
     case CancelOutcome::kCancelling:

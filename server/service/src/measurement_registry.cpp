@@ -90,4 +90,12 @@ std::optional<json> MeasurementRegistry::load(const std::string& job_id,
   return store_.load_measurement(job_id, measurement_id);
 }
 
+void MeasurementRegistry::remove_job(const std::string& job_id) {
+  const std::unique_lock lock(mutex_);
+  const auto found = by_job_.find(job_id);
+  if (found == by_job_.end()) return;
+  for (const json& summary : found->second) job_of_.erase(summary.value("id", std::string()));
+  by_job_.erase(found);
+}
+
 }  // namespace quell::service

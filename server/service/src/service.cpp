@@ -80,7 +80,8 @@ Service::Service(ServiceConfig config, SolveFunction solve)
       jobs_(store_, metrics_,
             {.workers = config_.workers,
              .queue_capacity = config_.queue_capacity,
-             .result_cache_entries = config_.limits.result_cache_entries},
+             .result_cache_entries = config_.limits.result_cache_entries,
+             .retention = config_.retention},
             std::move(solve)),
       static_files_(config_.web_root) {}
 
@@ -93,6 +94,8 @@ std::vector<std::string> Service::start() {
               {"damaged_results", state.damaged_results},
               {"requeued", state.pending.size()}};
   jobs_.restore(state.outcomes, state.pending, state.warnings);
+  jobs_.add_remove_listener([this](const std::string& id) { measurements_.remove_job(id); });
+  startup_["deleted_by_retention"] = jobs_.enforce_retention();
   startup_["warnings"] = state.warnings.size();
   jobs_.start();
   return std::move(state.warnings);
@@ -190,6 +193,9 @@ HttpResponse Service::route(const HttpRequest& request) {
     response.body = metrics_.render(jobs_.gauges());
     response.body += "# HELP quell_store_at_start What the start-up check of --data found.\n"
                      "# TYPE quell_store_at_start gauge\n";
+    response.body += "# HELP quell_store_bytes Finished jobs' records and results on disk.\n"
+                     "# TYPE quell_store_bytes gauge\nquell_store_bytes " +
+                     std::to_string(jobs_.stored_bytes()) + "\n";
     for (const auto& [kind, count] : startup_.items())
       response.body += "quell_store_at_start{kind=\"" + kind + "\"} " + count.dump() + "\n";
     return response;

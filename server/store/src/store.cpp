@@ -219,6 +219,24 @@ std::string Store::put_finished(const std::string& id,
   return stored.value("result_checksum", std::string());
 }
 
+std::uint64_t Store::finished_bytes(const std::string& id) const {
+  std::uint64_t bytes = 0;
+  for (const fs::path& path :
+       {file(kJobs, id, kJson), file(kResults, id, kOutcome), file(kResults, id, kJson)}) {
+    std::error_code error;
+    const auto size = fs::file_size(path, error);
+    if (!error) bytes += size;
+  }
+  return bytes;
+}
+
+void Store::remove_finished(const std::string& id) const {
+  remove_file_durably(file(kJobs, id, kJson), sync_);
+  remove_file_durably(file(kResults, id, kOutcome), sync_);
+  remove_file_durably(file(kResults, id, kJson), sync_);
+  remove_directory_durably(folder_of(kMeasurements, id), sync_);
+}
+
 std::optional<std::string> Store::load_result(const std::string& id,
                                               const std::string& expected_checksum) const {
   auto text = read_file(file(kResults, id, kJson));

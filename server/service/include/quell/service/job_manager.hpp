@@ -26,6 +26,7 @@
 #include "quell/codec/enums.hpp"
 #include "quell/job.hpp"
 #include "quell/service/metrics.hpp"
+#include "quell/service/service_config.hpp"
 #include "quell/service/solver.hpp"
 #include "quell/store/store.hpp"
 
@@ -35,6 +36,7 @@ struct JobManagerOptions {
   int workers = 1;                       ///< solver threads; 0 runs nothing (jobs stay queued)
   std::size_t queue_capacity = 64;       ///< queued jobs before submit() refuses
   std::size_t result_cache_entries = 8;  ///< parsed results kept for plots and downloads
+  Retention retention;                   ///< finished jobs kept (service_config.hpp)
 };
 
 /// What submit() did.
@@ -46,6 +48,10 @@ struct SubmitOutcome {
 };
 
 enum class CancelOutcome { kNotFound, kCancelled, kCancelling, kAlreadyFinished };
+enum class RemoveOutcome { kNotFound, kNotFinished, kRemoved };
+
+/// Told that a finished job was deleted (DELETE or retention), after its files are gone.
+using RemoveListener = std::function<void(const std::string& id)>;
 
 /// Told that a job finished (succeeded, failed or cancelled), on the thread that finished it,
 /// once its outcome and result are readable through view() and result().
@@ -84,6 +90,15 @@ class JobManager {
   /// Queued: cancelled now. Running: cancelled at core's next check, or when it returns (the
   /// result is then discarded). Finished: unchanged.
   CancelOutcome cancel(const std::string& id);
+
+  /// A finished job: its record, outcome, result and measurements deleted from disk, then
+  /// forgotten. Queued or running jobs are not removed (cancel them first).
+  RemoveOutcome remove(const std::string& id);
+  /// Deletes the oldest finished jobs beyond the retention limits; returns how many.
+  std::size_t enforce_retention();
+  void add_remove_listener(RemoveListener listener);
+  /// Bytes of the finished jobs' records and results on disk.
+  std::uint64_t stored_bytes() const;
 
   /// The C3 result with all series (desired and uncompensated output included), or nullptr
   /// when the job does not exist or has no result (queued, running, cancelled).
@@ -136,6 +151,8 @@ class JobManager {
 
   mutable std::mutex listeners_mutex_;
   std::vector<FinishListener> listeners_;
+  std::vector<RemoveListener> remove_listeners_;
+  std::atomic<std::uint64_t> evicted_{0};  ///< finished jobs deleted by retention
 
   mutable std::mutex cache_mutex_;
   mutable std::list<std::pair<std::string, std::shared_ptr<const nlohmann::json>>> cache_;

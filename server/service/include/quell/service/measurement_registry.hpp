@@ -39,6 +39,9 @@ class MeasurementRegistry {
   /// A record without its series ("output", "command" of every axis; "created_ms").
   static nlohmann::json summary_of(const nlohmann::json& record);
 
+  /// Forgets a deleted job's measurements (the store removed their files with the job).
+  void remove_job(const std::string& job_id);
+
  private:
   void insert_locked(nlohmann::json summary);
 

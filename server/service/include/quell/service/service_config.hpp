@@ -3,6 +3,7 @@
 
 #include <chrono>
 #include <cstddef>
+#include <cstdint>
 #include <filesystem>
 #include <optional>
 #include <string>
@@ -26,6 +27,13 @@ struct ServiceLimits {
   std::size_t max_fit_work = 2'000'000;  ///< points in the band x modes^2
 };
 
+/// Finished jobs kept (0 / zero: no limit); the oldest beyond any limit are deleted.
+struct Retention {
+  std::size_t max_jobs = 0;
+  std::uint64_t max_bytes = 0;  ///< job records and results on disk
+  std::chrono::milliseconds max_age{0};
+};
+
 struct ServiceConfig {
   std::filesystem::path data_dir;    ///< plants, jobs, results (quell::store layout)
   std::filesystem::path web_root;    ///< dashboard files served at "/"; may not exist
@@ -34,6 +42,7 @@ struct ServiceConfig {
   std::optional<std::string> token;  ///< bearer token required for POST/DELETE when set
   bool fsync = true;  ///< fsync every stored file; off: safe against crashes, not power loss
   ServiceLimits limits;
+  Retention retention;
 };
 
 }  // namespace quell::service

@@ -10,6 +10,7 @@
 // re-queued on start, never dropped.
 #pragma once
 
+#include <cstdint>
 #include <filesystem>
 #include <mutex>
 #include <optional>
@@ -80,6 +81,12 @@ class Store {
   /// runs the job again.
   std::optional<std::string> load_result(const std::string& id,
                                          const std::string& expected_checksum = {}) const;
+
+  /// Bytes of a job's record, outcome and result on disk (0 for what is missing).
+  std::uint64_t finished_bytes(const std::string& id) const;
+  /// Deletes a finished job: its record first (so that a crash midway never re-runs it), then
+  /// its outcome, result and measurements.
+  void remove_finished(const std::string& id) const;
 
   /// True for ids that are safe as file names: [A-Za-z0-9_-], 1..64 characters.
   static bool is_safe_id(const std::string& id);
