@@ -1,5 +1,6 @@
 #include "serve_options.hpp"
 
+#include <cmath>
 #include <cstdlib>
 #include <fstream>
 #include <functional>
@@ -53,7 +54,7 @@ long long parse_integer(const std::string& name, const std::string& text, long l
   return value;
 }
 
-double parse_seconds(const std::string& name, const std::string& text) {
+double parse_seconds(const std::string& name, const std::string& text, double max = 86400) {
   std::size_t used = 0;
   double value = -1;
   try {
@@ -61,8 +62,9 @@ double parse_seconds(const std::string& name, const std::string& text) {
   } catch (const std::exception&) {
     used = 0;
   }
-  if (used != text.size() || !(value >= 0) || value > 86400) {
-    throw UsageError(name + " needs seconds in [0, 86400], got '" + text + "'");
+  if (used != text.size() || !(value >= 0) || value > max) {
+    throw UsageError(name + " needs seconds in [0, " + std::to_string(std::llround(max)) +
+                     "], got '" + text + "'");
   }
   return value;
 }
@@ -108,16 +110,7 @@ const std::map<std::string, Setter>& setters() {
        }},
       {"retention_max_age",
        [](ServeOptions& o, const std::string& n, const std::string& v) {
-         std::size_t used = 0;
-         double seconds = -1;
-         try {
-           seconds = std::stod(v, &used);
-         } catch (const std::exception&) {
-           used = 0;
-         }
-         if (used != v.size() || !(seconds >= 0) || seconds > 3.2e9)
-           throw UsageError(n + " needs seconds >= 0, got '" + v + "'");
-         o.retention_max_age_seconds = seconds;
+         o.retention_max_age_seconds = parse_seconds(n, v, 1e9);  // ~30 years
        }},
       {"io_threads",
        [](ServeOptions& o, const std::string& n, const std::string& v) {

@@ -11,9 +11,10 @@
 set -euo pipefail
 quell=$1 repo=$2 node=${3:-node}
 dir=$(mktemp -d)
-server=""
+# shellcheck source=../support/serve.sh
+source "$repo/tests/support/serve.sh"
 cleanup() {
-  [[ -n "$server" ]] && kill -TERM "$server" 2>/dev/null && wait "$server" 2>/dev/null
+  stop_quell
   rm -rf "$dir"
 }
 trap cleanup EXIT
@@ -25,14 +26,7 @@ awk '/<!-- readme-example: rest/ { marked = 1; next }
      inside' "$repo/README.md" >"$dir/example.sh"
 [[ -s "$dir/example.sh" ]] || { echo "README.md has no REST example block"; exit 1; }
 
-"$quell" serve --listen 127.0.0.1:0 --data "$dir/data" --workers 1 >"$dir/serve.log" 2>&1 &
-server=$!
-for _ in $(seq 200); do
-  grep -q "listening on" "$dir/serve.log" && break
-  sleep 0.05
-done
-url=$(sed -n 's/^quell: listening on //p' "$dir/serve.log")
-[[ -n "$url" ]] || { cat "$dir/serve.log"; exit 1; }
+start_quell "$quell" "$dir" --workers 1
 
 (cd "$dir" && QUELL=$url timeout 60 bash -euo pipefail example.sh)
 

@@ -12,22 +12,16 @@
 set -euo pipefail
 quell=$1 controller=$2 repo=$3 node=${4:-node}
 dir=$(mktemp -d)
-server=""
+# shellcheck source=../support/serve.sh
+source "$repo/tests/support/serve.sh"
 cleanup() {
-  [[ -n "$server" ]] && kill -TERM "$server" 2>/dev/null && wait "$server" 2>/dev/null
+  stop_quell
   rm -rf "$dir"
 }
 trap cleanup EXIT
-"$quell" serve --listen 127.0.0.1:0 --data "$dir/data" --workers 1 --preload-seed \
+start_quell "$quell" "$dir" --workers 1 --preload-seed \
   --seed-plants "$repo/tests/integration/data/seed_table1_plants.json" \
-  --seed-job "$repo/tests/data/seed_butterfly_job.json" >"$dir/serve.log" 2>&1 &
-server=$!
-for _ in $(seq 200); do
-  grep -q "listening on" "$dir/serve.log" && break
-  sleep 0.05
-done
-url=$(sed -n 's/^quell: listening on //p' "$dir/serve.log")
-[[ -n "$url" ]] || { cat "$dir/serve.log"; exit 1; }
+  --seed-job "$repo/tests/data/seed_butterfly_job.json"
 "$controller" --rest "${url#http://}" --job "$repo/tests/data/seed_butterfly_job.json" \
   --plant-ids seed-stage-x,seed-stage-y --simulate-plant "$repo/tests/data/seed_true_plants.json" \
   --noise 0.001 --delay-samples 3 --report-delay --runs 2 --series-json "$dir/series.json"
