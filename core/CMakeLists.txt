@@ -18,7 +18,10 @@ add_library(quell_core
   src/learning_refine.cpp
   src/compare.cpp
   src/shapers.cpp
-  src/zpetc.cpp)
+  src/zpetc.cpp
+  src/gcode_reader.cpp
+  src/gcode_arc.cpp
+  src/toolpath_polyline.cpp)
 add_library(quell::core ALIAS quell_core)
 target_include_directories(quell_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
