@@ -21,7 +21,11 @@ add_library(quell_core
   src/zpetc.cpp
   src/gcode_reader.cpp
   src/gcode_arc.cpp
-  src/toolpath_polyline.cpp)
+  src/toolpath_polyline.cpp
+  src/path_segments.cpp
+  src/path_profile.cpp
+  src/path_smoothing.cpp
+  src/path_planner.cpp)
 add_library(quell::core ALIAS quell_core)
 target_include_directories(quell_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
