@@ -25,7 +25,8 @@ add_library(quell_core
   src/path_segments.cpp
   src/path_profile.cpp
   src/path_smoothing.cpp
-  src/path_planner.cpp)
+  src/path_planner.cpp
+  src/gcode_writer.cpp)
 add_library(quell::core ALIAS quell_core)
 target_include_directories(quell_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>

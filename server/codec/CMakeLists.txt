@@ -10,7 +10,10 @@ add_library(quell_codec
   src/measurement_csv.cpp
   src/result_codec.cpp
   src/shortest_double.cpp
-  src/stream_codec.cpp)
+  src/stream_codec.cpp
+  src/machine_codec.cpp
+  src/toolpath_codec.cpp
+  src/result_gcode.cpp)
 add_library(quell::codec ALIAS quell_codec)
 target_include_directories(quell_codec
   PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>

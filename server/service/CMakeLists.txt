@@ -19,6 +19,7 @@ add_library(quell_service
   src/plot_svg.cpp
   src/result_csv.cpp
   src/result_routes.cpp
+  src/gcode_routes.cpp
   src/route_support.cpp
   src/series_routes.cpp
   src/service.cpp

@@ -7,6 +7,7 @@
 #include "json_node.hpp"
 #include "quell/codec/json_codec.hpp"
 #include "quell/codec/limits.hpp"
+#include "quell/codec/toolpath_codec.hpp"
 #include "quell/error.hpp"
 
 namespace quell::codec {
@@ -23,6 +24,10 @@ Eigen::VectorXd read_desired(const JsonNode& desired) {
   }
   return samples;
 }
+
+}  // namespace
+
+namespace detail {
 
 PlantModel read_axis_plant(const JsonNode& axis, const VersionedPlantResolver& resolve) {
   const auto plant = axis.optional("plant");
@@ -59,12 +64,16 @@ PlantModel read_axis_plant(const JsonNode& axis, const VersionedPlantResolver& r
   return std::move(*stored);
 }
 
+}  // namespace detail
+
+namespace {
+
 AxisJob read_axis(const JsonNode& axis, const VersionedPlantResolver& resolve) {
   axis.expect_object({"name", "desired", "plant", "plant_id", "plant_version"});
   AxisJob result;
   result.name = axis.required("name").string(kMaxNameLength);
   result.desired = read_desired(axis.required("desired"));
-  result.plant = read_axis_plant(axis, resolve);
+  result.plant = detail::read_axis_plant(axis, resolve);
   return result;
 }
 
@@ -86,6 +95,10 @@ std::vector<AxisJob> read_axes(const JsonNode& axes, const VersionedPlantResolve
   }
   return result;
 }
+
+}  // namespace
+
+namespace detail {
 
 // Size checks that need the whole job: the settle hold and the knot spacing both grow the
 // problem beyond what the arrays themselves show.
@@ -115,15 +128,7 @@ void check_problem_size(const JsonNode& root, const CompensationJob& job) {
   }
 }
 
-}  // namespace
-
-CompensationJob read_job(const json& job, const VersionedPlantResolver& resolve) {
-  const JsonNode root(job, "");
-  root.expect_object({"sample_time_s", "axes", "spline", "limits", "initial_conditions",
-                      "tracking_weights", "settle_s", "lookahead", "compare"});
-  CompensationJob result;
-  result.sample_time_s = root.required("sample_time_s").positive_number();
-  result.axes = read_axes(root.required("axes"), resolve);
+void read_job_options(const JsonNode& root, CompensationJob& result) {
   if (const auto spline = root.optional("spline")) result.spline = detail::read_spline(*spline);
   if (const auto limits = root.optional("limits")) result.limits = detail::read_limits(*limits);
   if (const auto initial = root.optional("initial_conditions")) {
@@ -144,7 +149,20 @@ CompensationJob read_job(const json& job, const VersionedPlantResolver& resolve)
     for (std::size_t i = 0; i < count; ++i)
       result.compare.push_back(compare->element(i).string(kMaxNameLength));
   }
-  check_problem_size(root, result);
+}
+
+}  // namespace detail
+
+CompensationJob read_job(const json& job, const VersionedPlantResolver& resolve) {
+  if (is_toolpath_job(job)) return read_toolpath_job(job, resolve).job;
+  const JsonNode root(job, "");
+  root.expect_object({"sample_time_s", "axes", "spline", "limits", "initial_conditions",
+                      "tracking_weights", "settle_s", "lookahead", "compare"});
+  CompensationJob result;
+  result.sample_time_s = root.required("sample_time_s").positive_number();
+  result.axes = read_axes(root.required("axes"), resolve);
+  detail::read_job_options(root, result);
+  detail::check_problem_size(root, result);
   return result;
 }
 

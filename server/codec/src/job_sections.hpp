@@ -5,6 +5,7 @@
 
 #include "json_node.hpp"
 #include "quell/bspline.hpp"
+#include "quell/codec/json_codec.hpp"
 #include "quell/job.hpp"
 
 namespace quell::codec::detail {
@@ -23,5 +24,14 @@ std::array<double, 3> read_tracking_weights(const JsonNode& weights);
 
 /// C2 "lookahead": {mode: "full"} or {mode: "limited", window_samples, commit_samples}.
 Lookahead read_lookahead(const JsonNode& lookahead);
+
+/// C2 "plant" or "plant_id" (with "plant_version") of an axis object, resolved and validated.
+PlantModel read_axis_plant(const JsonNode& axis, const VersionedPlantResolver& resolve);
+
+/// The optional sections of a C2 job, spline .. compare, into `job` (defaults kept).
+void read_job_options(const JsonNode& root, CompensationJob& job);
+
+/// Size checks that need the whole job (settle hold, knot spacing).
+void check_problem_size(const JsonNode& root, const CompensationJob& job);
 
 }  // namespace quell::codec::detail

@@ -27,6 +27,7 @@ struct JobManager::Entry {
   bool has_result = false;  ///< a C3 result exists (succeeded, or failed by the solver)
   std::shared_ptr<const json> unwritten_result;  ///< published, still being written to disk
   json annotations;  ///< job_record.hpp: series, plants, learn_from (null: none)
+  std::shared_ptr<const codec::ToolpathJob> toolpath;  ///< a toolpath job's plan, until it ran
 };
 
 namespace {
@@ -127,6 +128,7 @@ void JobManager::restore(const std::vector<json>& outcomes, const std::vector<js
     entry->annotations = record->value("annotations", json());
     try {
       auto job = std::make_shared<CompensationJob>(job_from_record(*record));
+      entry->toolpath = toolpath_from_record(*record);
       for (const AxisJob& axis : job->axes) entry->axis_names.push_back(axis.name);
       entry->job = std::move(job);
       entries_[entry->id] = entry;
@@ -178,7 +180,7 @@ int JobManager::retry_after_locked() const {
 }
 
 SubmitOutcome JobManager::submit(const json& body, const json& plants, CompensationJob job,
-                                 json extra) {
+                                 json extra, std::shared_ptr<const codec::ToolpathJob> toolpath) {
   std::unique_lock lock(mutex_);
   if (!accepting_) {
     return {.kind = SubmitOutcome::Kind::kShuttingDown, .retry_after_s = retry_after_locked()};
@@ -195,6 +197,7 @@ SubmitOutcome JobManager::submit(const json& body, const json& plants, Compensat
 
   for (const AxisJob& axis : job.axes) entry->axis_names.push_back(axis.name);
   entry->job = std::make_shared<const CompensationJob>(std::move(job));
+  entry->toolpath = std::move(toolpath);
   json annotations = extra.value("annotations", json::object());
   if (!annotations.contains("series_id")) {
     annotations["series_id"] = entry->id;  // a job that learns from none starts a series
@@ -291,6 +294,7 @@ void JobManager::run(const std::shared_ptr<Entry>& entry) {
   json annotated = codec::result_to_json(
       *result, entry->id, {.include_desired = true, .include_uncompensated_output = true});
   annotate_result(annotated, entry->annotations);
+  if (entry->toolpath) annotated["toolpath"] = codec::toolpath_result_json(*entry->toolpath);
   auto result_json = std::make_shared<const json>(std::move(annotated));
   const JobStatus status = result->succeeded() ? JobStatus::kSucceeded : JobStatus::kFailed;
   outcome["progress"] = 1.0;

@@ -44,13 +44,14 @@ LearningStep learning_step_from_json(const json& object) {
   return step;
 }
 
-CompensationJob job_from_record(const json& record) {
+namespace {
+
+// The copies the record keeps: a deleted or refined plant never changes a queued job.
+codec::VersionedPlantResolver record_resolver(const json& record) {
   static const json kNone = json::object();
   const json& plants = record.contains("plants") ? record.at("plants") : kNone;
   const json& versions = record.contains("plant_versions") ? record.at("plant_versions") : kNone;
-  // The copies the record keeps: a deleted or refined plant never changes a queued job.
-  const codec::VersionedPlantResolver resolve =
-      [&](const codec::PlantReference& reference) -> std::optional<PlantModel> {
+  return [&plants, &versions](const codec::PlantReference& reference) -> std::optional<PlantModel> {
     if (reference.version) {
       const std::string version = std::to_string(*reference.version);
       if (versions.contains(reference.id) && versions.at(reference.id).contains(version)) {
@@ -60,7 +61,18 @@ CompensationJob job_from_record(const json& record) {
     if (!plants.contains(reference.id)) return std::nullopt;
     return codec::plant_from_json(plants.at(reference.id)).model;
   };
-  CompensationJob job = codec::job_from_json(record.at("job"), resolve);
+}
+
+}  // namespace
+
+std::shared_ptr<const codec::ToolpathJob> toolpath_from_record(const json& record) {
+  if (!codec::is_toolpath_job(record.at("job"))) return nullptr;
+  return std::make_shared<const codec::ToolpathJob>(
+      codec::read_toolpath_job(record.at("job"), record_resolver(record)));
+}
+
+CompensationJob job_from_record(const json& record) {
+  CompensationJob job = codec::job_from_json(record.at("job"), record_resolver(record));
   if (record.contains("learning")) {
     const json& steps = record.at("learning");
     for (std::size_t a = 0; a < job.axes.size() && a < steps.size(); ++a) {

@@ -2,6 +2,7 @@
 #include <map>
 
 #include "quell/codec/json_codec.hpp"
+#include "quell/codec/toolpath_codec.hpp"
 #include "quell/error.hpp"
 #include "quell/service/job_record.hpp"
 #include "routes.hpp"
@@ -67,15 +68,26 @@ HttpResponse queue_job(const Context& context, const json& body, QueuedJobExtras
     return std::nullopt;
   };
   CompensationJob job;
+  std::shared_ptr<const codec::ToolpathJob> toolpath;
+  const std::size_t max_samples = context.config.limits.max_samples_per_axis;
   try {
-    job = codec::job_from_json(body, resolve);
+    if (codec::is_toolpath_job(body)) {
+      auto read = std::make_shared<codec::ToolpathJob>(
+          codec::read_toolpath_job(body, resolve, max_samples));
+      quell::validate(read->job);
+      job = read->job;
+      toolpath = std::move(read);
+    } else {
+      job = codec::job_from_json(body, resolve);
+    }
+  } catch (const TooManySamples& too_long) {
+    return error_response(400, "too_many_samples", too_long.field(), too_long.problem());
   } catch (const InvalidInput& invalid_job) {
     const bool unknown_plant = invalid_job.problem().starts_with("unknown plant id");
     return invalid(unknown_plant ? "unknown_plant" : "invalid_field", invalid_job);
   } catch (const std::invalid_argument& invalid_job) {
     return invalid("invalid_field", invalid_job);
   }
-  const std::size_t max_samples = context.config.limits.max_samples_per_axis;
   for (std::size_t a = 0; a < job.axes.size(); ++a) {
     const auto samples = static_cast<std::size_t>(job.axes[a].desired.size());
     if (samples > max_samples) {
@@ -103,15 +115,21 @@ HttpResponse queue_job(const Context& context, const json& body, QueuedJobExtras
   json stored_body = body;
   json annotations = extras.annotations.is_object() ? extras.annotations : json::object();
   if (!annotations.contains("axes")) annotations["axes"] = json::array();
-  for (std::size_t a = 0; a < stored_body["axes"].size(); ++a) {
-    while (annotations["axes"].size() <= a) annotations["axes"].push_back(json::object());
-    json& axis = stored_body["axes"][a];
+  // A toolpath job's plants are on its machine axes; the annotations follow the job's axes
+  // (the machine axes with a plant, in order).
+  json& plant_axes = toolpath ? stored_body["machine"]["axes"] : stored_body["axes"];
+  std::size_t job_axis = 0;
+  for (std::size_t a = 0; a < plant_axes.size(); ++a) {
+    json& axis = plant_axes[a];
+    if (toolpath && !toolpath->compensated[a]) continue;
+    const std::size_t annotated = toolpath ? job_axis++ : a;
+    while (annotations["axes"].size() <= annotated) annotations["axes"].push_back(json::object());
     if (!axis.contains("plant_id") || !axis["plant_id"].is_string()) continue;
     const std::string id = axis["plant_id"].get<std::string>();
     const int version =
         axis.contains("plant_version") ? axis["plant_version"].get<int>() : newest_seen.at(id);
     axis["plant_version"] = version;
-    annotations["axes"][a]["plant"] = {{"id", id}, {"version", version}};
+    annotations["axes"][annotated]["plant"] = {{"id", id}, {"version", version}};
   }
   json plants = json::object();
   for (auto& [id, plant] : used_plants) plants[id] = std::move(plant);
@@ -123,7 +141,7 @@ HttpResponse queue_job(const Context& context, const json& body, QueuedJobExtras
   record_extra["plant_versions"] = std::move(versions);
   record_extra["annotations"] = std::move(annotations);
   const SubmitOutcome outcome =
-      context.jobs.submit(stored_body, plants, std::move(job), std::move(record_extra));
+      context.jobs.submit(stored_body, plants, std::move(job), std::move(record_extra), toolpath);
   if (outcome.kind != SubmitOutcome::Kind::kAccepted) return queue_refusal(outcome);
   HttpResponse response = json_response(202, outcome.view);
   response.headers.emplace_back("Location", "/api/v1/jobs/" + outcome.id);

@@ -3,6 +3,7 @@
 
 #include "quell/codec/json_codec.hpp"
 #include "quell/error.hpp"
+#include "quell/toolpath.hpp"
 #include "routes.hpp"
 
 namespace quell::service::routes {
@@ -61,6 +62,17 @@ HttpResponse not_found(const std::string& what, const std::string& id) {
 }
 
 HttpResponse invalid(const std::string& code, const std::exception& error) {
+  if (const auto* gcode = dynamic_cast<const GcodeError*>(&error)) {
+    // G-code errors also say where in the program: line (1-based) and word.
+    HttpResponse response = json_response(400, {{"error",
+                                                 {{"code", code},
+                                                  {"field", gcode->field()},
+                                                  {"message", gcode->problem()},
+                                                  {"line", gcode->line()},
+                                                  {"word", gcode->word()}}}});
+    response.error_code = code;
+    return response;
+  }
   if (const auto* input = dynamic_cast<const InvalidInput*>(&error)) {
     return error_response(400, code, input->field(), input->problem());
   }

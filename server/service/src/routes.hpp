@@ -80,6 +80,8 @@ HttpResponse delete_job(const Context& context, const std::string& id);
 // result_routes.cpp
 HttpResponse get_result(const Context& context, const std::string& id, const HttpRequest& request,
                         const Target& target);
+/// GET /jobs/{id}/result.gcode?chord_tolerance_mm=: a toolpath job's command as G-code.
+HttpResponse get_result_gcode(const Context& context, const std::string& id, const Target& target);
 HttpResponse get_plot(const Context& context, const std::string& id, const std::string& series,
                       const Target& target);
 

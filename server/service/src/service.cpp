@@ -201,6 +201,8 @@ HttpResponse Service::route(const HttpRequest& request) {
     match = {"/api/v1/jobs/{id}", {"GET", "DELETE"}};
   } else if (n == 3 && r[0] == "jobs" && r[2] == "result") {
     match = {"/api/v1/jobs/{id}/result", {"GET"}};
+  } else if (n == 3 && r[0] == "jobs" && r[2] == "result.gcode") {
+    match = {"/api/v1/jobs/{id}/result.gcode", {"GET"}};
   } else if (n == 4 && r[0] == "jobs" && r[2] == "plot") {
     match = {"/api/v1/jobs/{id}/plot/{series}", {"GET"}};
   } else {
@@ -293,6 +295,9 @@ HttpResponse Service::route(const HttpRequest& request) {
     }
     if (route == "/api/v1/jobs/{id}/result") {
       return routes::get_result(context, r[1], request, target);
+    }
+    if (route == "/api/v1/jobs/{id}/result.gcode") {
+      return routes::get_result_gcode(context, r[1], target);
     }
     return routes::get_plot(context, r[1], r[3], target);
   }();

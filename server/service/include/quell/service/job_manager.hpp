@@ -24,6 +24,7 @@
 #include <nlohmann/json.hpp>
 
 #include "quell/codec/enums.hpp"
+#include "quell/codec/toolpath_codec.hpp"
 #include "quell/job.hpp"
 #include "quell/service/metrics.hpp"
 #include "quell/service/solver.hpp"
@@ -71,8 +72,11 @@ class JobManager {
   /// it refers to ({"id": C1}), so that a restart can re-run it even if a plant is deleted.
   /// `extra` adds members to the stored record (job_record.hpp: plant_versions, learning,
   /// annotations); annotations without a series make the job the root of its own series.
+  /// `toolpath`: the read and planned toolpath of a C2 toolpath job (its result gets the
+  /// "toolpath" section), null for other jobs.
   SubmitOutcome submit(const nlohmann::json& body, const nlohmann::json& plants,
-                       CompensationJob job, nlohmann::json extra = nlohmann::json::object());
+                       CompensationJob job, nlohmann::json extra = nlohmann::json::object(),
+                       std::shared_ptr<const codec::ToolpathJob> toolpath = nullptr);
 
   /// The stored job record (job_record.hpp), or nullopt for an unknown id.
   std::optional<nlohmann::json> record(const std::string& id) const;

@@ -12,6 +12,9 @@
 
 #include <nlohmann/json.hpp>
 
+#include <memory>
+
+#include "quell/codec/toolpath_codec.hpp"
 #include "quell/job.hpp"
 
 namespace quell::service {
@@ -19,6 +22,9 @@ namespace quell::service {
 /// The CompensationJob of a stored record, validated (throws InvalidInput / std::exception
 /// when the record no longer decodes).
 CompensationJob job_from_record(const nlohmann::json& record);
+
+/// The read and planned toolpath of a stored toolpath job's record, null for other jobs.
+std::shared_ptr<const codec::ToolpathJob> toolpath_from_record(const nlohmann::json& record);
 
 nlohmann::json learning_step_to_json(const LearningStep& step);
 LearningStep learning_step_from_json(const nlohmann::json& step);
