@@ -1,4 +1,5 @@
 // G-code text -> Toolpath: words, modal state (plane, units, distance mode, feed), moves.
+#include <algorithm>
 #include <cctype>
 #include <charconv>
 #include <cmath>
@@ -31,6 +32,9 @@ namespace {
 
 constexpr double kMmPerInch = 25.4;
 constexpr const char* kSupportedG = "G0 G1 G2 G3 G4 G17 G18 G19 G20 G21 G28 G29 G90 G91 G91.1 G92";
+/// M words after which a machine waits with the axes at rest (motion is synchronized):
+/// stops, heat-and-wait, finish moves, filament change.
+constexpr double kWaitingM[] = {0, 1, 109, 116, 190, 191, 226, 400, 600};
 /// M words whose argument is free text to the end of the line.
 constexpr int kTextM[] = {23, 28, 30, 32, 117, 118};
 
@@ -183,9 +187,9 @@ class Reader {
   Toolpath finish() && { return std::move(path_); }
 
  private:
-  void passthrough(int line, std::string text) {
+  void passthrough(int line, std::string text, bool waits = false) {
     path_.passthrough.push_back(
-        {.line = line, .text = std::move(text), .before_move = path_.moves.size()});
+        {.line = line, .text = std::move(text), .before_move = path_.moves.size(), .waits = waits});
   }
 
   void set_relative_e(bool relative) {
@@ -204,10 +208,14 @@ class Reader {
       std::string text;
       for (const Word& w : words) append_word(text, w.text);
       append_word(text, rest);
+      bool waits = false;
       for (const Word& w : words) {
         if (w.letter == 'M' && (w.value == 82 || w.value == 83)) set_relative_e(w.value == 83);
+        if (w.letter == 'M' &&
+            std::find(std::begin(kWaitingM), std::end(kWaitingM), w.value) != std::end(kWaitingM))
+          waits = true;
       }
-      passthrough(number, text);
+      passthrough(number, text, waits);
       return;
     }
     std::optional<int> motion;
@@ -301,17 +309,27 @@ class Reader {
       }
       return;
     }
-    if (home) {
+    if (home) {  // planned as a rapid to machine.home of the homed axes (G28 X0: X only)
       std::string homed;
-      for (int a = 0; a < kToolpathAxes; ++a) {
-        if ((any_axis && !axis[a]) || a == 3) continue;
-        state_.position[a] = options_.home[a];
+      ToolpathMove move{.kind = MoveKind::kRapid,
+                        .line = number,
+                        .start = state_.position,
+                        .end = state_.position};
+      for (int a = 0; a < 3; ++a) {
+        if ((any_axis && !axis[a]) || !options_.axis_present[a]) continue;
+        move.end[a] = options_.home[a];
         state_.offset[a] = 0;
         homed += toolpath_axis_name(a);
+        path_.axis_used[a] = path_.axis_used[a] || move.end[a] != move.start[a];
       }
-      passthrough(number, "G28");
-      path_.notes.push_back("G28 at line " + std::to_string(number) + ": homing is not planned; " +
-                            "the plan assumes axes " + homed + " are at machine.home after it");
+      std::string text = "G28";
+      if (any_axis) append_word(text, homed);
+      passthrough(number, text, true);
+      path_.moves.push_back(move);
+      state_.position = move.end;
+      path_.notes.push_back("G28 at line " + std::to_string(number) + ": homing is planned as a " +
+                            "rapid of axes " + homed + " to machine.home (the machine must be " +
+                            "homed before the program runs)");
       return;
     }
     if (dwell) {

@@ -154,13 +154,20 @@ std::optional<PathSegment> corner_blend(PathSegment& a, PathSegment& b, double a
   return blend;
 }
 
+/// True when the machine waits between moves a and b (a < wait <= b): the plan stops there.
+bool waits_between(const std::set<std::size_t>& waits, std::size_t a, std::size_t b) {
+  const auto next = waits.upper_bound(a);
+  return next != waits.end() && *next <= b;
+}
+
 std::vector<PathSegment> blend_corners(std::vector<PathSegment> in, double delta,
-                                       std::size_t& blends) {
+                                       const std::set<std::size_t>& waits, std::size_t& blends) {
   std::vector<double> original(in.size());
   for (std::size_t i = 0; i < in.size(); ++i) original[i] = in[i].length;
   std::vector<PathSegment> out;
   for (std::size_t i = 0; i < in.size(); ++i) {
-    if (i > 0 && in[i - 1].type == SegmentType::kLine && in[i].type == SegmentType::kLine) {
+    if (i > 0 && in[i - 1].type == SegmentType::kLine && in[i].type == SegmentType::kLine &&
+        !waits_between(waits, in[i - 1].move, in[i].move)) {
       PathSegment& previous = out.back();
       if (auto blend = corner_blend(previous, in[i], original[i - 1], original[i], delta)) {
         out.push_back(*blend);
@@ -275,7 +282,11 @@ std::vector<PathSegment> build_segments(const Toolpath& path, const MachineKinem
                                         PlannedToolpath& plan) {
   std::vector<PathSegment> segments = raw_segments(path, machine);
   segments = merge_short_lines(std::move(segments), path, machine, plan.merged_moves);
-  segments = blend_corners(std::move(segments), machine.junction_deviation_mm, plan.blends);
+  // The plan stops where the machine waits (M109, G28, ...: PassthroughCommand::waits).
+  std::set<std::size_t> waits;
+  for (const PassthroughCommand& c : path.passthrough)
+    if (c.waits) waits.insert(c.before_move);
+  segments = blend_corners(std::move(segments), machine.junction_deviation_mm, waits, plan.blends);
   for (PathSegment& s : segments) set_bounds(s, machine);
   double max_acceleration = 0;
   for (const AxisKinematics& k : machine.axes)
@@ -291,6 +302,10 @@ std::vector<PathSegment> build_segments(const Toolpath& path, const MachineKinem
     PathSegment& a = segments[i - 1];
     bool jump = false;
     b.entry_limit = junction_limit(a, b, machine, jump);
+    if (waits_between(waits, a.move, b.move)) {
+      b.entry_limit = 0;
+      jump = false;
+    }
     if (b.entry_limit == 0) ++plan.stops;
     if (jump) {  // two samples either side at half acceleration
       const double zone = 2 * ts * b.entry_limit + 2 * max_acceleration * ts * ts;

@@ -1,5 +1,7 @@
 #include "arguments.hpp"
 
+#include <string>
+
 namespace quell::cli {
 namespace {
 
@@ -40,6 +42,19 @@ CompensateOptions parse_compensate(std::span<const std::string> args) {
       options.pretty = true;
     } else if (word == "--all-series") {
       options.all_series = true;
+    } else if (auto machine = option_value(args, i, "", "--machine")) {
+      options.machine_path = *machine;
+    } else if (auto gcode = option_value(args, i, "", "--gcode")) {
+      options.gcode_path = *gcode;
+    } else if (auto tolerance = option_value(args, i, "", "--chord-tolerance")) {
+      std::size_t used = 0;
+      try {
+        options.chord_tolerance_mm = std::stod(*tolerance, &used);
+      } catch (const std::exception&) {
+        used = 0;
+      }
+      if (used != tolerance->size() || !(options.chord_tolerance_mm > 0))
+        throw UsageError("--chord-tolerance needs a number > 0 (mm), got '" + *tolerance + "'");
     } else {
       throw UsageError("unknown option '" + word + "' for compensate (see quell --help)");
     }
@@ -78,6 +93,12 @@ Commands:
       --pretty                    Indent the result JSON.
       --job-id ID                 The result's job_id (default: the job file's name).
       --all-series                Also give each axis' desired and uncompensated output.
+  compensate PART.gcode --machine MACHINE.json [options]
+                                  Plan the G-code on the machine (C2 "machine", or a C2 job
+                                  with "machine" and other options) and compensate it; the
+                                  result has a "toolpath" section.
+      --gcode FILE                Also write the compensated command as G-code (toolpath jobs).
+      --chord-tolerance MM        Its chord tolerance (default 0.001 mm).
   identify PLANT.json [options]   Fit a modal model to a measured FRF or excitation record
                                   (frf, io_data or CSV; see quell identify --help).
   serve [options]                 Run the REST service (contract C5).

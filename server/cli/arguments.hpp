@@ -27,6 +27,11 @@ struct CompensateOptions {
   bool summary = false;                    ///< before/after errors per axis on stderr
   bool pretty = false;                     ///< indent the JSON
   bool all_series = false;                 ///< also desired and uncompensated output per axis
+  /// --machine: job_path is a G-code program; this file is the C2 "machine" object, or a C2
+  /// toolpath job without "toolpath" (machine plus spline, limits, lookahead, ...).
+  std::optional<std::string> machine_path;
+  std::optional<std::string> gcode_path;  ///< --gcode: the command as G-code (toolpath jobs)
+  double chord_tolerance_mm = 0.001;      ///< --chord-tolerance for --gcode, mm
 };
 
 /// A command this build knows by name but does not implement yet (identify).

@@ -5,6 +5,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <iostream>
 #include <iterator>
 #include <sstream>
 #include <string>
@@ -12,6 +13,7 @@
 #include "exit_codes.hpp"
 #include "quell/codec/enums.hpp"
 #include "quell/codec/json_codec.hpp"
+#include "quell/codec/toolpath_codec.hpp"
 #include "quell/error.hpp"
 #include "summary.hpp"
 
@@ -58,16 +60,46 @@ void write_file_atomically(const std::string& path, const std::string& text) {
   }
 }
 
+/// `quell compensate PART.gcode --machine MACHINE.json`: the C2 toolpath job they make.
+nlohmann::json toolpath_job_json(const CompensateOptions& options, std::string gcode) {
+  nlohmann::json machine;
+  try {
+    machine = codec::parse_json(read_job_text(*options.machine_path, std::cin));
+  } catch (const InvalidInput& error) {
+    throw InvalidInput("machine", *options.machine_path + ": " + error.what());
+  }
+  if (!machine.is_object())
+    throw InvalidInput("machine", *options.machine_path + ": not an object");
+  nlohmann::json job = machine.contains("machine") ? machine : nlohmann::json{{"machine", machine}};
+  if (job.contains("toolpath"))
+    throw InvalidInput("toolpath", *options.machine_path + " has a toolpath of its own");
+  job["toolpath"] = {{"gcode", std::move(gcode)}};
+  return job;
+}
+
 }  // namespace
 
 int run_compensate(const CompensateOptions& options, std::istream& in, std::ostream& out,
                    std::ostream& err) {
   CompensationResult result;
+  std::optional<codec::ToolpathJob> toolpath;
   try {
-    const nlohmann::json job_json = codec::parse_json(read_job_text(options.job_path, in));
+    const nlohmann::json job_json =
+        options.machine_path ? toolpath_job_json(options, read_job_text(options.job_path, in))
+                             : codec::parse_json(read_job_text(options.job_path, in));
     // The CLI has no plant store: any plant_id is unknown.
-    const CompensationJob job = codec::job_from_json(job_json, codec::no_stored_plants());
-    result = compensate(job);
+    const codec::VersionedPlantResolver no_plants = [](const codec::PlantReference&) {
+      return std::optional<PlantModel>();
+    };
+    if (codec::is_toolpath_job(job_json)) {
+      toolpath = codec::read_toolpath_job(job_json, no_plants);
+      quell::validate(toolpath->job);
+      result = compensate(toolpath->job);
+    } else {
+      if (options.gcode_path) throw InvalidInput("toolpath", "--gcode needs a toolpath job");
+      const CompensationJob job = codec::job_from_json(job_json, codec::no_stored_plants());
+      result = compensate(job);
+    }
   } catch (const UnreadableInput& error) {
     err << "error: " << error.message << '\n';
     return kExitInvalidInput;
@@ -79,9 +111,19 @@ int run_compensate(const CompensateOptions& options, std::istream& in, std::ostr
   const codec::ResultJsonOptions json_options{.include_desired = options.all_series,
                                               .include_uncompensated_output = options.all_series};
   const std::string job_id = options.job_id.value_or(default_job_id(options.job_path));
-  const std::string text = options.pretty
-                               ? codec::result_to_json(result, job_id, json_options).dump(2)
-                               : codec::result_to_json_text(result, job_id, json_options);
+  std::string text;
+  if (toolpath) {  // the toolpath section: the planned axes, path speed, passthrough
+    nlohmann::json tree = codec::result_to_json(result, job_id, json_options);
+    tree["toolpath"] = codec::toolpath_result_json(*toolpath);
+    text = tree.dump(options.pretty ? 2 : -1);
+    if (options.gcode_path && result.succeeded()) {
+      write_file_atomically(*options.gcode_path,
+                            codec::result_to_gcode(tree, job_id, options.chord_tolerance_mm));
+    }
+  } else {
+    text = options.pretty ? codec::result_to_json(result, job_id, json_options).dump(2)
+                          : codec::result_to_json_text(result, job_id, json_options);
+  }
   if (options.output_path) {
     write_file_atomically(*options.output_path, text);
   } else {

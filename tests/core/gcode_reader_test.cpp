@@ -33,14 +33,15 @@ GcodeError refusal(const std::string& program, const GcodeReadOptions& options =
 
 TEST(GcodeReader, ReadsTheSlic3rDisc) {
   const Toolpath path = read_gcode(slicer_file());
-  ASSERT_EQ(path.moves.size(), 317u);  // grep -cE "^G1 [XYZE]" disc.gcode
+  // grep -cE "^G1 [XYZE]" disc.gcode, and the two G28 (rapids to machine.home).
+  ASSERT_EQ(path.moves.size(), 319u);
   EXPECT_TRUE(path.axis_used[0] && path.axis_used[1] && path.axis_used[2] && path.axis_used[3]);
   // Net extrusion in machine coordinates (G92 E0 keeps the machine's E continuous): 11.46826
   // mm, from the file by the Python one-liner in tests/data/slicer/README.md.
   EXPECT_NEAR(path.moves.back().end[3], 11.46826, 1e-9);
   std::vector<std::string> carried;
   for (const PassthroughCommand& c : path.passthrough) carried.push_back(c.text);
-  for (const char* expected : {"M107", "M104 S200", "G28", "M109 S200", "M140 S0", "M84"})
+  for (const char* expected : {"M107", "M104 S200", "G28", "M109 S200", "M140 S0", "M84", "G28 x"})
     EXPECT_NE(std::find(carried.begin(), carried.end(), expected), carried.end()) << expected;
   ASSERT_FALSE(path.notes.empty());
   EXPECT_NE(path.notes.front().find("G28 at line 11"), std::string::npos) << path.notes.front();

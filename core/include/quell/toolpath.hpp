@@ -60,6 +60,8 @@ struct PassthroughCommand {
   int line = 0;                 ///< 1-based source line
   std::string text;             ///< the words as written, comments removed
   std::size_t before_move = 0;  ///< index of the first move after it in Toolpath::moves
+  /// The machine waits at rest there (M109, M190, M400, G28, ...): the plan stops there.
+  bool waits = false;
 };
 
 struct Toolpath {
@@ -112,7 +114,7 @@ class GcodeError : public InvalidInput {
 /// Reads a G-code program. Understood: G0 G1 G2 G3 (I J K or R; P turns; full circles;
 /// helices), G4 (P ms or S s), G17 G18 G19, G20 G21, G90 G91, G92, F, N, comments (';' and
 /// parentheses), M82/M83 (absolute/relative E). Carried as PassthroughCommand and reported:
-/// other M words, T, S, G28 (the axes return to `home`), G29, extended commands
+/// other M words, T, S, G28 (planned as a rapid to `home`), G29, extended commands
 /// (SET_VELOCITY_LIMIT ...). Refused with GcodeError: unknown G words, unsupported axis
 /// letters, arcs whose radius does not fit their end point, R-form full circles, a feed move
 /// without F, moves past the travel, malformed numbers.

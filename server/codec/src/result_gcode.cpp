@@ -58,9 +58,13 @@ std::string result_to_gcode(const json& result, const std::string& job_id,
     input.axes.push_back(std::move(out));
   }
   for (const json& c : toolpath.at("passthrough")) {
-    input.passthrough.emplace_back(
-        c.at("sample").get<std::size_t>(),
-        c.at("text").get<std::string>() + " ; line " + std::to_string(c.at("line").get<int>()));
+    const std::string text = c.at("text").get<std::string>();
+    const std::string line = std::to_string(c.at("line").get<int>());
+    // Homing is in the plan as a rapid to machine.home: not homing again mid-program.
+    input.passthrough.emplace_back(c.at("sample").get<std::size_t>(),
+                                   text.starts_with("G28")
+                                       ? "; " + text + " (line " + line + ", planned as a rapid)"
+                                       : text + " ; line " + line);
   }
   std::stable_sort(input.passthrough.begin(), input.passthrough.end(),
                    [](const auto& a, const auto& b) { return a.first < b.first; });
