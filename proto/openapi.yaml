@@ -99,6 +99,8 @@ components:
             code: {type: string}
             field: {type: string, description: 'JSON path of the offending value, or ""'}
             message: {type: string}
+            line: {type: integer, description: 'G-code errors (field toolpath.gcode): the 1-based line'}
+            word: {type: string, description: 'G-code errors: the word at fault ("G5", "X250", "R10")'}
     JobView:
       description: Status of a job, as returned by POST/GET/DELETE /jobs/{id} and GET /jobs.
       type: object
@@ -333,6 +335,15 @@ paths:
         (409, `learn_from.job_id`), measurement unknown, of another job, or none yet (400,
         `learn_from.measurement`). The result adds `learn_from`, `series_id` and
         `axes[i].learning`.
+
+        `toolpath {gcode | polyline}` with `machine` (instead of `axes`; issue 17): the toolpath
+        is planned on the machine (exact arcs, junction-deviation corners, look-ahead, per-axis
+        velocity/acceleration limits, optional S-curve) at `machine.sample_time_s`; the machine
+        axes with a plant become the job's axes, the others are carried. Defaults for a
+        toolpath job: knots every 10 ms, limited look-ahead of 40 knot spans committing half.
+        G-code errors are 400 with `field` `toolpath.gcode`, `line` and `word`; a plan longer
+        than `--max-samples` is 400 `too_many_samples` with `field` `toolpath`. The result adds
+        `toolpath` (planned axes, path speed, passthrough commands with their samples).
       security: [{bearer: []}, {}]
       requestBody:
         required: true
@@ -383,6 +394,30 @@ paths:
             text/csv:
               schema: {type: string}
               example: "t,x_desired,x_command,x_predicted,y_desired,y_command,y_predicted\r\n0,0,0,0,0,0,0\r\n"
+        '404': {$ref: '#/components/responses/Error404'}
+        '409': {$ref: '#/components/responses/Error409'}
+  /jobs/{id}/result.gcode:
+    parameters: [{$ref: '#/components/parameters/id'}]
+    get:
+      summary: A toolpath job's compensated command as G-code
+      description: |
+        G1 moves at whole multiples of the sample time, decimated so that every sample lies
+        within `chord_tolerance_mm` of its move at the same time (constant speed along each
+        move), F = 60 * move length / move time (mm/min; E-only moves by |delta E|, still spans
+        as G4), compensated axes from the command, carried axes (no plant: Z, E) as planned,
+        passthrough commands (M, T, S) at their samples, G28 as a comment (it is planned as a
+        rapid). A header names the job and the assumption: the machine's planner runs each move
+        at its F without acceleration, junction or smoothing of its own.
+      parameters:
+        - {name: chord_tolerance_mm, in: query, schema: {type: number, default: 0.001, exclusiveMinimum: 0, maximum: 10}}
+      responses:
+        '200':
+          description: The G-code
+          content:
+            text/x-gcode:
+              schema: {type: string}
+              example: "; Quell: the compensated command of job ...\nG21 ; millimetres\nG1 X0.001000 Y0.000200 F6.1200\n"
+        '400': {$ref: '#/components/responses/Error400'}
         '404': {$ref: '#/components/responses/Error404'}
         '409': {$ref: '#/components/responses/Error409'}
   /jobs/{id}/plot/{series}:

@@ -129,11 +129,11 @@ TEST(SchemaTest, OpenApiNamesEveryRoute) {
   const std::string openapi = read_text(kSchemaDir.parent_path() / "openapi.yaml");
   for (const char* path :
        {"\n  /plants:", "\n  /plants/{id}:", "\n  /plants/{id}/frequency_response:", "\n  /jobs:",
-        "\n  /jobs/{id}:", "\n  /jobs/{id}/result:", "\n  /jobs/{id}/plot/{series}:",
-        "\n  /health:", "\n  /metrics:", "\n  /plants/{id}/versions:",
-        "\n  /plants/{id}/versions/{version}:", "\n  /jobs/{id}/measurements:",
-        "\n  /jobs/{id}/measurements/{mid}:", "\n  /jobs/{id}/measurements/{mid}/plot:",
-        "\n  /series:", "\n  /series/{id}:"}) {
+        "\n  /jobs/{id}:", "\n  /jobs/{id}/result:", "\n  /jobs/{id}/result.gcode:",
+        "\n  /jobs/{id}/plot/{series}:", "\n  /health:", "\n  /metrics:",
+        "\n  /plants/{id}/versions:", "\n  /plants/{id}/versions/{version}:",
+        "\n  /jobs/{id}/measurements:", "\n  /jobs/{id}/measurements/{mid}:",
+        "\n  /jobs/{id}/measurements/{mid}/plot:", "\n  /series:", "\n  /series/{id}:"}) {
     EXPECT_NE(openapi.find(path), std::string::npos) << path;
   }
   for (const char* schema : {"schemas/plant.schema.json", "schemas/job.schema.json",
