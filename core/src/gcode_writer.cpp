@@ -4,22 +4,37 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <set>
 #include <stdexcept>
 
 namespace quell {
 namespace {
 
-/// "%.*f" with enough decimals for 7 significant digits (G-code has no exponents).
-void append_number(std::string& out, double value, int min_decimals) {
+/// "%.*f" with at least min_decimals and enough decimals for `significant` digits (G-code
+/// has no exponents).
+std::string format_number(double value, int min_decimals, int significant = 7) {
   const double magnitude = std::abs(value);
   int decimals = min_decimals;
-  if (magnitude > 0)
-    decimals = std::max(min_decimals, 6 - static_cast<int>(std::floor(std::log10(magnitude))));
+  if (magnitude > 0) {
+    decimals = std::max(min_decimals,
+                        significant - 1 - static_cast<int>(std::floor(std::log10(magnitude))));
+  }
   decimals = std::min(decimals, 12);
   char buffer[64];
   std::snprintf(buffer, sizeof buffer, "%.*f", decimals, value);
-  out += buffer;
+  return buffer;
+}
+
+void append_number(std::string& out, double value, int min_decimals, int significant = 7) {
+  out += format_number(value, min_decimals, significant);
+}
+
+/// Positions are written with 6 decimals (1 nm); lengths and F come from what is written, so
+/// that a reader's length / F is the intended time.
+constexpr int kPositionDecimals = 6;
+double as_written(double position) {
+  return std::strtod(format_number(position, kPositionDecimals).c_str(), nullptr);
 }
 
 struct Deviation {
@@ -84,20 +99,20 @@ std::string write_gcode(const GcodeWriterInput& in, GcodeWriterSummary* summary)
   for (const std::string& line : in.header) out += "; " + line + "\n";
   out += "G21 ; millimetres\nG90 ; absolute positions\nM82 ; absolute E\n";
   const auto at = [&](const GcodeAxisSeries& axis, std::size_t k) {
-    return axis.position(static_cast<Eigen::Index>(k));
+    return as_written(axis.position(static_cast<Eigen::Index>(k)));
   };
   std::string start = "G0";
   for (const GcodeAxisSeries& axis : in.axes) {
     if (axis.letter == 'E') continue;
     start += ' ';
     start += axis.letter;
-    append_number(start, at(axis, 0), 6);
+    append_number(start, at(axis, 0), kPositionDecimals);
   }
   out += start + " ; the first sample (where the plan starts)\n";
   for (const GcodeAxisSeries& axis : in.axes) {
     if (axis.letter != 'E') continue;
     out += "G92 E";
-    append_number(out, at(axis, 0), 6);
+    append_number(out, at(axis, 0), kPositionDecimals);
     out += '\n';
   }
   auto command = in.passthrough.begin();
@@ -130,10 +145,10 @@ std::string write_gcode(const GcodeWriterInput& in, GcodeWriterSummary* summary)
         if (at(axis, j) == at(axis, i)) continue;
         line += ' ';
         line += axis.letter;
-        append_number(line, at(axis, j), 6);
+        append_number(line, at(axis, j), kPositionDecimals);
       }
       line += " F";
-      append_number(line, 60 * (length > 0 ? length : de) / dt, 3);
+      append_number(line, 60 * (length > 0 ? length : de) / dt, 3, 12);
       out += line + '\n';
       ++local.moves;
     }

@@ -45,3 +45,9 @@ if(TARGET quell-controller AND QUELL_NODE_FOR_TESTS)
                    $<TARGET_FILE:quell-controller> ${PROJECT_SOURCE_DIR} ${QUELL_NODE_FOR_TESTS})
   set_tests_properties(integration.rest_learning_series PROPERTIES TIMEOUT 300)
 endif()
+
+# Toolpath jobs over REST (issue 17): G-code in, result.gcode out and re-read.
+add_executable(quell_toolpath_integration_tests toolpath_api_test.cpp json_schema.cpp)
+target_link_libraries(quell_toolpath_integration_tests PRIVATE quell_test_server quell::core
+  GTest::gmock GTest::gtest_main quell_warnings)
+gtest_discover_tests(quell_toolpath_integration_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120)
