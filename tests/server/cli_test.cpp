@@ -226,4 +226,31 @@ TEST_F(CliTest, ServeWithoutQuellServeBesideItNamesTheMissingProgram) {
   EXPECT_THAT(run.err, HasSubstr("No such file or directory"));
 }
 
+// Issue 17: a slicer's program and a machine file in, C3 with the plan and G-code out.
+TEST_F(CliTest, CompensateGcodeWithMachine) {
+  const fs::path gcode_out = dir_ / "disc.out.gcode";
+  const ProcessOutput run =
+      quell({"compensate", (kSharedData / "slicer" / "disc.gcode").string(), "--machine",
+             (kSharedData / "toolpath" / "seed_printer_machine.json").string(), "--gcode",
+             gcode_out.string(), "--chord-tolerance", "0.005"});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const json result = json::parse(run.out);
+  EXPECT_EQ(result["job_id"], "disc");
+  EXPECT_EQ(result["toolpath"]["source"], "gcode");
+  EXPECT_EQ(result["axes"].size(), 2u);
+  const std::string gcode = read_file(gcode_out);
+  EXPECT_THAT(gcode, StartsWith("; Quell: the compensated command of job disc"));
+  EXPECT_THAT(gcode, HasSubstr("chord tolerance 0.005 mm"));
+  EXPECT_THAT(gcode, HasSubstr("\nG1 X"));
+}
+
+TEST_F(CliTest, CompensateGcodeRefusalNamesLineAndWord) {
+  const fs::path part = write("bad.gcode", "G21\nG1 X1 F600\nG5 X2\n");
+  const ProcessOutput run =
+      quell({"compensate", part.string(), "--machine",
+             (kSharedData / "toolpath" / "seed_printer_machine.json").string()});
+  EXPECT_EQ(run.exit_code, 2);
+  EXPECT_THAT(run.err, HasSubstr("error: toolpath.gcode: line 3, word 'G5': unknown G word"));
+}
+
 }  // namespace
