@@ -37,3 +37,14 @@ set_tests_properties(e2e.learning PROPERTIES
   FIXTURES_REQUIRED quell_web
   RUN_SERIAL TRUE
   ENVIRONMENT "QUELL_BIN=$<TARGET_FILE:quell>;QUELL_WEB_ROOT=${PROJECT_SOURCE_DIR}/web;QUELL_CHROMIUM=${QUELL_CHROMIUM};QUELL_ARTIFACTS=${PROJECT_SOURCE_DIR}/tests/artifacts")
+
+# Issue 17, toolpaths: a slicer's G-code through the New job form, the job page's layers, feed
+# and G-code download, and a refusal with its line (tests/e2e/toolpath.test.mjs).
+add_test(NAME e2e.toolpath
+         COMMAND ${QUELL_NODE_EXECUTABLE} --test --test-reporter=spec
+                 ${CMAKE_CURRENT_SOURCE_DIR}/toolpath.test.mjs)
+set_tests_properties(e2e.toolpath PROPERTIES
+  TIMEOUT 150
+  FIXTURES_REQUIRED quell_web
+  RUN_SERIAL TRUE
+  ENVIRONMENT "QUELL_BIN=$<TARGET_FILE:quell>;QUELL_WEB_ROOT=${PROJECT_SOURCE_DIR}/web;QUELL_CHROMIUM=${QUELL_CHROMIUM};QUELL_ARTIFACTS=${PROJECT_SOURCE_DIR}/tests/artifacts")

@@ -1,4 +1,4 @@
-// Hash router: #/jobs, #/jobs/ID, #/new, #/plants, #/plants/ID, #/series, #/series/ID. Each view module exports
+// Hash router: #/jobs, #/jobs/ID, #/new, #/new/toolpath, #/plants, #/plants/ID, #/series, #/series/ID. Each view module exports
 // render(root, params) and may return a cleanup function (stops polling, destroys plots).
 
 import { api } from './api.js';
@@ -7,12 +7,14 @@ import * as jobsView from './views/jobs.js';
 import * as jobView from './views/job.js';
 import * as plantsView from './views/plants.js';
 import * as newJobView from './views/newjob.js';
+import * as newToolpathView from './views/newtoolpath.js';
 import * as seriesView from './views/series.js';
 
 const routes = [
   { pattern: /^\/jobs\/?$/, view: jobsView, nav: 'jobs' },
   { pattern: /^\/jobs\/([^/]+)$/, view: jobView, nav: 'jobs' },
   { pattern: /^\/new\/?$/, view: newJobView, nav: 'new' },
+  { pattern: /^\/new\/toolpath\/?$/, view: newToolpathView, nav: 'new' },
   { pattern: /^\/plants\/?$/, view: plantsView, nav: 'plants' },
   { pattern: /^\/plants\/([^/]+)$/, view: plantsView, nav: 'plants' },
   { pattern: /^\/series\/?$/, view: seriesView, nav: 'series' },

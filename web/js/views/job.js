@@ -6,6 +6,7 @@ import { derivatives, decimateMinMax, solverStatus } from '../model.js';
 import { PlotGroup, linePlot, xyPlot, COLORS } from '../plots.js';
 import { measurementsSection } from './measurements.js';
 import { learningStepPanel } from './learnstep.js';
+import { toolpathSection } from './toolpath.js';
 
 const MAX_POINTS = 2000;
 const PLOT_SERIES = ['desired', 'command', 'predicted', 'uncompensated', 'error', 'contour', 'velocity', 'acceleration', 'spectrum'];
@@ -166,6 +167,14 @@ async function renderResult(content, job, id, isStopped) {
   disposables.push(measurements);
   content.append(measurements.el, measurements.overlay);
   measurements.start();
+
+  // A toolpath job (issue 17): its layers, feed along the path and the G-code download.
+  if (result.toolpath) {
+    const toolpath = toolpathSection(result, id);
+    disposables.push(toolpath);
+    content.append(toolpath.el);
+    toolpath.start();
+  }
 
   // The XY path (first two axes) with the tracking and contour errors beside it.
   const errorStack = h('div', { class: 'stack' });

@@ -5,6 +5,7 @@ import { h, errorBox, num } from '../format.js';
 import { parseTrajectory, TrajectoryError } from '../trajectory.js';
 import { butterflyCsv, SEED_PLANTS } from '../examples.js';
 import { linePlot, COLORS } from '../plots.js';
+import { HANDOVER_KEY } from './newtoolpath.js';
 
 // Settings inputs: [field path in C2, label, default, hint]. Empty means "not set" (null / default).
 const SPLINE_FIELDS = [
@@ -43,7 +44,7 @@ export async function render(root, params, context) {
   // Trajectory input.
   const trajText = h('textarea', { id: 'trajectory-text', rows: 8, spellcheck: 'false', 'aria-label': 'Trajectory: CSV or C2 JSON',
     placeholder: 't,x,y\n0.000,0.0,0.0\n0.001,0.0000001,0.0000002\n…\n\nor a whole C2 job JSON' });
-  const trajFile = h('input', { type: 'file', id: 'trajectory-file', accept: '.csv,.txt,.json,text/csv,application/json', 'aria-label': 'Trajectory file (CSV or C2 JSON)' });
+  const trajFile = h('input', { type: 'file', id: 'trajectory-file', accept: '.csv,.txt,.json,.gcode,.gco,.nc,text/csv,application/json', 'aria-label': 'Trajectory file (CSV, C2 JSON or G-code)' });
   const trajError = h('div', { class: 'field-error', role: 'alert', 'data-error-for': 'trajectory' });
   const trajInfo = h('div', { class: 'preview-stats', id: 'trajectory-info' }, 'CSV: a time column (t) and one column per axis, in mm and s. Or a C2 job JSON.');
   const preview = h('div', { class: 'plot-body', style: { minHeight: '0' } });
@@ -72,7 +73,14 @@ export async function render(root, params, context) {
   trajText.addEventListener('input', debounce(parse, 400));
   trajFile.addEventListener('change', async () => {
     if (!trajFile.files[0]) return;
-    trajText.value = await trajFile.files[0].text();
+    const text = await trajFile.files[0].text();
+    // A G-code program is a toolpath: the toolpath form plans it on a machine.
+    if (/\.(gcode|gco|g|nc|ngc)$/i.test(trajFile.files[0].name)) {
+      try { sessionStorage.setItem(HANDOVER_KEY, text); } catch { /* storage off: paste it there */ }
+      location.hash = '#/new/toolpath';
+      return;
+    }
+    trajText.value = text;
     parse();
   });
   const example = () => {
@@ -299,6 +307,7 @@ export async function render(root, params, context) {
           h('div', { class: 'toolbar', style: { marginBottom: '6px' } }, trajFile,
             h('span', { class: 'sub' }, 'or paste below'), h('span', { style: { flex: 1 } }),
             h('button', { type: 'button', class: 'small', onclick: example, id: 'load-example' }, 'Load example: seed butterfly')),
+          h('div', { class: 'sub', style: { marginBottom: '6px' } }, 'A toolpath (G-code from CAM or a slicer)? ', h('a', { href: '#/new/toolpath', id: 'toolpath-link' }, 'New toolpath job'), ' — a .gcode file chosen here goes there.'),
           trajText, trajError, trajInfo, preview),
         h('fieldset', {}, h('legend', {}, '2 · Plant per axis'), plantRows,
           h('div', { class: 'sub', style: { marginTop: '6px' } }, 'Stored plants are managed on the ', h('a', { href: '#/plants' }, 'Plants'), ' page.'))),
