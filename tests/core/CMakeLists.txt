@@ -36,7 +36,8 @@ target_include_directories(quell_core_allocation_tests PRIVATE ${CMAKE_CURRENT_S
 gtest_discover_tests(quell_core_allocation_tests DISCOVERY_TIMEOUT 30)
 
 # Toolpaths from CAM (issue 17): the G-code reader and the path planner, their own program.
-add_executable(quell_toolpath_tests gcode_reader_test.cpp path_planner_test.cpp)
+add_executable(quell_toolpath_tests gcode_reader_test.cpp path_planner_test.cpp
+                                    gcode_writer_test.cpp)
 target_link_libraries(quell_toolpath_tests PRIVATE quell::core GTest::gtest_main quell_warnings)
 target_compile_definitions(quell_toolpath_tests PRIVATE QUELL_TEST_DATA_DIR="${QUELL_TEST_DATA_DIR}")
 gtest_discover_tests(quell_toolpath_tests DISCOVERY_TIMEOUT 30)

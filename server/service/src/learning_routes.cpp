@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "quell/codec/measurement_codec.hpp"
+#include "quell/codec/toolpath_codec.hpp"
 #include "quell/error.hpp"
 #include "quell/service/job_record.hpp"
 #include "routes.hpp"
@@ -115,6 +116,11 @@ HttpResponse submit_learning_job(const Context& context, const json& body) {
   if (!measurement || !record) {
     return refuse("learn_from.measurement",
                   "measurement '" + *spec.measurement + "' is no longer readable");
+  }
+  if (codec::is_toolpath_job(record->at("job"))) {  // its axes are planned, not listed
+    return refuse("learn_from.job_id", "job '" + spec.job_id +
+                                           "' is a toolpath job: learning from one is not "
+                                           "supported yet");
   }
   std::vector<bool> plant_given;
   auto job = overlay(record->at("job"), body, plant_given, error);
