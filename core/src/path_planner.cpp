@@ -41,6 +41,7 @@ PlannedToolpath plan_toolpath(const Toolpath& path, const MachineKinematics& mac
   validate(machine, path);
   PlannedToolpath plan;
   plan.sample_time_s = machine.sample_time_s;
+  plan.profile = machine.profile;
   const std::vector<detail::PathSegment> segments = detail::build_segments(path, machine, plan);
   detail::sample_profile(segments, path, machine, plan);
   if (machine.profile == FeedProfile::kSCurve) detail::smooth_s_curve(path, machine, plan);

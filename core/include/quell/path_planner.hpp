@@ -60,6 +60,7 @@ class TooManySamples : public InvalidInput {
 
 struct PlannedToolpath {
   double sample_time_s = 0;
+  FeedProfile profile = FeedProfile::kTrapezoid;  ///< as planned (MachineKinematics::profile)
   /// position[axis](k) at t = k Ts, machine coordinates, mm; every axis on one time base.
   std::array<Eigen::VectorXd, kToolpathAxes> position;
   Eigen::VectorXd path_speed;  ///< mm/s along the path (XYZ; E for E-only moves) per sample

@@ -162,7 +162,7 @@ json toolpath_result_json(const ToolpathJob& job) {
           {"sample_time_s", plan.sample_time_s},
           {"samples", plan.samples()},
           {"duration_s", plan.duration_s},
-          {"profile", plan.smoothing_samples > 1 ? "s_curve" : "trapezoid"},
+          {"profile", plan.profile == FeedProfile::kSCurve ? "s_curve" : "trapezoid"},
           {"smoothing_samples", plan.smoothing_samples},
           {"max_smoothing_deviation_mm", plan.max_smoothing_deviation_mm},
           {"segments", plan.segments},

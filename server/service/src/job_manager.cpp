@@ -330,6 +330,7 @@ void JobManager::finish(const std::shared_ptr<Entry>& entry, JobStatus status, j
     entry->progress = outcome.value("progress", 1.0);
     entry->outcome = std::move(outcome);
     entry->job.reset();
+    entry->toolpath.reset();
   }
   if (result) cache_result(entry->id, result);
   notify_finished(entry->id, status);
