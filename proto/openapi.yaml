@@ -340,7 +340,8 @@ paths:
         is planned on the machine (exact arcs, junction-deviation corners, look-ahead, per-axis
         velocity/acceleration limits, optional S-curve) at `machine.sample_time_s`; the machine
         axes with a plant become the job's axes, the others are carried. Defaults for a
-        toolpath job: knots every 10 ms, limited look-ahead of 40 knot spans committing half.
+        toolpath job: knots every 10 ms, limited look-ahead of 40 knot spans committing half,
+        settle_s 0.3 s.
         G-code errors are 400 with `field` `toolpath.gcode`, `line` and `word`; a plan longer
         than `--max-samples` is 400 `too_many_samples` with `field` `toolpath`. The result adds
         `toolpath` (planned axes, path speed, passthrough commands with their samples).

@@ -87,7 +87,8 @@ TEST_F(ToolpathApiTest, SlicerProgramInCompensatedGcodeOut) {
   ASSERT_EQ(result["axes"].size(), 2u);  // x and y have plants; z and e are carried
   const double ts = result["sample_time_s"];
   const std::size_t samples = result["axes"][0]["command"].size();
-  EXPECT_EQ(samples, toolpath["samples"].get<std::size_t>());
+  // The plan plus the default settle hold of a toolpath job, 0.3 s.
+  EXPECT_EQ(samples, toolpath["samples"].get<std::size_t>() + 300);
   // FBS on the seed plants: the planned path is tracked far better than uncompensated.
   for (const json& axis : result["axes"]) {
     EXPECT_LT(axis["metrics"]["rms_error"].get<double>(),
@@ -118,13 +119,17 @@ TEST_F(ToolpathApiTest, SlicerProgramInCompensatedGcodeOut) {
     for (const json& compensated : result["axes"])
       if (compensated["name"] == axis["name"]) series[a] = &compensated["command"];
   }
+  // A carried axis is planned without the settle hold: it holds its last value.
+  const auto value = [&](int a, std::size_t k) {
+    return (*series[a])[std::min(k, series[a]->size() - 1)].get<double>();
+  };
   double worst_xyz = 0, worst_e = 0;
   for (std::size_t k = 0; k < samples; ++k) {
     const ToolpathPoint p = replay.at(static_cast<double>(k) * ts);
     double d2 = 0;
-    for (int a = 0; a < 3; ++a) d2 += std::pow(p[a] - (*series[a])[k].get<double>(), 2);
+    for (int a = 0; a < 3; ++a) d2 += std::pow(p[a] - value(a, k), 2);
     worst_xyz = std::max(worst_xyz, std::sqrt(d2));
-    worst_e = std::max(worst_e, std::abs(p[3] - (*series[3])[k].get<double>()));
+    worst_e = std::max(worst_e, std::abs(p[3] - value(3, k)));
   }
   // The tolerance plus the printed precision (6 decimals, and F to 7 significant digits).
   EXPECT_LE(worst_xyz, tolerance + 1e-5);

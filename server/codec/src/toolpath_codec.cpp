@@ -19,6 +19,9 @@ constexpr std::size_t kMaxGcodeBytes = std::size_t{1} << 30;
 /// limited look-ahead of 40 knot spans committing half (a toolpath can be minutes long).
 constexpr double kDefaultKnotSpacingS = 0.01;
 constexpr int kDefaultWindowSpans = 40;
+/// A toolpath ends at rest: without a hold after it the command has no room to settle the axes
+/// (on the seed X stage its last samples asked for 15 times the planned acceleration).
+constexpr double kDefaultSettleS = 0.3;
 
 Toolpath read_polyline(const JsonNode& polyline, const GcodeReadOptions& options) {
   polyline.expect_object({"points", "feed"});
@@ -73,6 +76,7 @@ InvalidInput machine_error(const InvalidInput& error, const ToolpathJob& job) {
 }
 
 void apply_defaults(const JsonNode& root, CompensationJob& job) {
+  if (!root.has("settle_s")) job.settle_s = kDefaultSettleS;
   if (!root.has("spline")) {
     job.spline.knot_spacing_samples =
         std::max(1.0, std::round(kDefaultKnotSpacingS / job.sample_time_s));
