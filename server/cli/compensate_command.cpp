@@ -11,6 +11,7 @@
 #include <string>
 
 #include "exit_codes.hpp"
+#include "progress_bar.hpp"
 #include "quell/codec/enums.hpp"
 #include "quell/codec/json_codec.hpp"
 #include "quell/codec/toolpath_codec.hpp"
@@ -91,15 +92,19 @@ int run_compensate(const CompensateOptions& options, std::istream& in, std::ostr
     const codec::VersionedPlantResolver no_plants = [](const codec::PlantReference&) {
       return std::optional<PlantModel>();
     };
+    std::optional<CompensationJob> plain;
     if (codec::is_toolpath_job(job_json)) {
       toolpath = codec::read_toolpath_job(job_json, no_plants);
       quell::validate(toolpath->job);
-      result = compensate(toolpath->job);
     } else {
       if (options.gcode_path) throw InvalidInput("toolpath", "--gcode needs a toolpath job");
-      const CompensationJob job = codec::job_from_json(job_json, codec::no_stored_plants());
-      result = compensate(job);
+      plain = codec::job_from_json(job_json, codec::no_stored_plants());
     }
+    ProgressBar bar(err, "compensate", stderr_is_terminal());
+    result = compensate(toolpath ? toolpath->job : *plain, [&bar](double fraction) {
+      bar.update(fraction);
+      return true;
+    });
   } catch (const UnreadableInput& error) {
     err << "error: " << error.message << '\n';
     return kExitInvalidInput;

@@ -102,6 +102,22 @@ TEST_F(ErrorsTest, TooManySamples) {
   EXPECT_EQ(error["field"], "axes[0].desired");
 }
 
+// The outside probe's job: 201 samples with settle_s 9999 expanded to 10^7 samples, past
+// --max-samples, and ran (and re-ran after every restart). The hold counts against the budget.
+TEST_F(ErrorsTest, SettleHoldCountsAgainstTheSampleBudget) {
+  json job = tiny_job();
+  job["settle_s"] = 9999;
+  const json error = post_job_error(job.dump());
+  EXPECT_EQ(error["code"], "too_many_samples");
+  EXPECT_EQ(error["field"], "settle_s");
+  EXPECT_THAT(error["message"].get<std::string>(), HasSubstr("at most 500"));
+  // Counted exactly: tiny_job has 201 samples at 1 ms, a 0.3 s hold adds 300: 501 > 500.
+  job["settle_s"] = 0.3;
+  const json over_by_one = post_job_error(job.dump());
+  EXPECT_EQ(over_by_one["field"], "settle_s");
+  EXPECT_THAT(over_by_one["message"].get<std::string>(), HasSubstr("201 + 300 samples"));
+}
+
 TEST_F(ErrorsTest, OutOfRangeSetting) {
   json job = tiny_job();
   job["spline"]["degree"] = 42;
@@ -149,7 +165,7 @@ TEST_F(ErrorsTest, UnknownRouteIs404) {
 TEST_F(ErrorsTest, WrongMethodIs405WithAllow) {
   const auto response = server_->request("PUT", "/api/v1/jobs", "{}");
   EXPECT_EQ(response.status, 405);
-  EXPECT_EQ(response.header("allow").value_or(""), "GET, POST");
+  EXPECT_EQ(response.header("allow").value_or(""), "GET, HEAD, POST");
   EXPECT_EQ(error_of(response)["code"], "method_not_allowed");
   EXPECT_EQ(server_->request("POST", "/api/v1/health", "{}").status, 405);
   EXPECT_EQ(server_->request("DELETE", "/api/v1/plants").status, 405);

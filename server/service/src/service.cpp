@@ -4,6 +4,7 @@
 #include <cctype>
 
 #include "quell/service/log.hpp"
+#include "quell/store/atomic_file.hpp"
 #include "quell/service/target.hpp"
 #include "routes.hpp"
 
@@ -40,10 +41,25 @@ bool is_json_media_type(std::optional<std::string_view> content_type) {
 
 HttpResponse method_not_allowed(const std::vector<const char*>& allowed) {
   std::string allow;
-  for (const char* method : allowed) allow += (allow.empty() ? "" : ", ") + std::string(method);
+  for (const char* method : allowed) {
+    allow += (allow.empty() ? "" : ", ") + std::string(method);
+    if (std::string_view(method) == "GET") allow += ", HEAD";
+  }
   HttpResponse response = error_response(405, "method_not_allowed", "",
                                          "method not allowed here (allowed: " + allow + ")");
   response.headers.emplace_back("Allow", allow);
+  return response;
+}
+
+/// 507 when the data directory cannot take a write (RFC 4918: the server cannot store what
+/// the request needs). Nothing was stored: every store write is atomic.
+HttpResponse storage_refusal(const store::StorageError& error, const std::string& target) {
+  log_line("error", {{"event", "store_failed"}, {"target", target}, {"message", error.what()}});
+  HttpResponse response = error_response(
+      507, "storage_error", "",
+      std::string("the service could not store this request (") + error.reason() +
+          (error.disk_full() ? "); free space in its data directory and retry" : ")"));
+  response.route = "error";
   return response;
 }
 
@@ -73,7 +89,11 @@ std::vector<std::string> Service::start() {
   plants_.restore(state.plants, state.warnings);
   plants_.restore_versions(state.plant_versions, state.warnings);
   measurements_.restore(state.measurements, state.warnings);
+  startup_ = {{"damaged_outcomes", state.damaged_outcomes},
+              {"damaged_results", state.damaged_results},
+              {"requeued", state.pending.size()}};
   jobs_.restore(state.outcomes, state.pending, state.warnings);
+  startup_["warnings"] = state.warnings.size();
   jobs_.start();
   return std::move(state.warnings);
 }
@@ -100,11 +120,29 @@ void Service::record(const std::string& method, const std::string& target,
 
 HttpResponse Service::handle(const HttpRequest& request) {
   try {
+    if (request.method == "HEAD") {  // every GET route: its status and headers, no body
+      HttpRequest get = request;
+      get.method = "GET";
+      HttpResponse response = route(get);
+      response.head_only = true;
+      return response;
+    }
     return route(request);
+  } catch (const store::StorageError& error) {
+    return storage_refusal(error, request.target);
+  } catch (const store::DamagedFile& error) {
+    HttpResponse response = error_response(
+        500, "result_damaged", "",
+        std::string(error.what()) +
+            "; it is not served: the service runs the job again on its next start");
+    response.route = "error";
+    return response;
   } catch (const std::exception& error) {
+    // The details (file paths among them) go to the log, not to the client.
     log_line("error",
              {{"event", "handler_failed"}, {"target", request.target}, {"message", error.what()}});
-    HttpResponse response = error_response(500, "internal", "", error.what());
+    HttpResponse response =
+        error_response(500, "internal", "", "internal error; the service log has the details");
     response.route = "error";
     return response;
   }
@@ -114,9 +152,11 @@ HttpResponse Service::submit_job(const nlohmann::json& body) {
   try {
     const routes::Context context{config_, plants_, jobs_, measurements_};
     return routes::submit_job(context, body);
+  } catch (const store::StorageError& error) {
+    return storage_refusal(error, "dds request");
   } catch (const std::exception& error) {
     log_line("error", {{"event", "submit_failed"}, {"message", error.what()}});
-    return error_response(500, "internal", "", error.what());
+    return error_response(500, "internal", "", "internal error; the service log has the details");
   }
 }
 
@@ -141,12 +181,17 @@ HttpResponse Service::route(const HttpRequest& request) {
                                {"workers", gauges.workers},
                                {"queue_depth", gauges.queue_depth},
                                {"queue_capacity", gauges.queue_capacity},
-                               {"progress_reporting", core_reports_progress()}});
+                               {"progress_reporting", core_reports_progress()},
+                               {"store_at_start", startup_}});
   };
   auto metrics = [&] {
     HttpResponse response;
     response.content_type = "text/plain; version=0.0.4; charset=utf-8";
     response.body = metrics_.render(jobs_.gauges());
+    response.body += "# HELP quell_store_at_start What the start-up check of --data found.\n"
+                     "# TYPE quell_store_at_start gauge\n";
+    for (const auto& [kind, count] : startup_.items())
+      response.body += "quell_store_at_start{kind=\"" + kind + "\"} " + count.dump() + "\n";
     return response;
   };
 
