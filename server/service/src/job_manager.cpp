@@ -30,6 +30,7 @@ struct JobManager::Entry {
   std::uint64_t stored_bytes = 0;  ///< its record and result on disk, once finished
   std::int64_t finished_ms = 0;
   json annotations;  ///< job_record.hpp: series, plants, learn_from (null: none)
+  std::shared_ptr<const codec::ToolpathJob> toolpath;  ///< a toolpath job's plan, until it ran
 };
 
 namespace {
@@ -134,6 +135,7 @@ void JobManager::restore(const std::vector<json>& outcomes, const std::vector<js
     entry->annotations = record->value("annotations", json());
     try {
       auto job = std::make_shared<CompensationJob>(job_from_record(*record));
+      entry->toolpath = toolpath_from_record(*record);
       for (const AxisJob& axis : job->axes) entry->axis_names.push_back(axis.name);
       entry->job = std::move(job);
       entries_[entry->id] = entry;
@@ -185,7 +187,7 @@ int JobManager::retry_after_locked() const {
 }
 
 SubmitOutcome JobManager::submit(const json& body, const json& plants, CompensationJob job,
-                                 json extra) {
+                                 json extra, std::shared_ptr<const codec::ToolpathJob> toolpath) {
   std::unique_lock lock(mutex_);
   if (!accepting_) {
     return {.kind = SubmitOutcome::Kind::kShuttingDown, .retry_after_s = retry_after_locked()};
@@ -202,6 +204,7 @@ SubmitOutcome JobManager::submit(const json& body, const json& plants, Compensat
 
   for (const AxisJob& axis : job.axes) entry->axis_names.push_back(axis.name);
   entry->job = std::make_shared<const CompensationJob>(std::move(job));
+  entry->toolpath = std::move(toolpath);
   json annotations = extra.value("annotations", json::object());
   if (!annotations.contains("series_id")) {
     annotations["series_id"] = entry->id;  // a job that learns from none starts a series
@@ -298,6 +301,7 @@ void JobManager::run(const std::shared_ptr<Entry>& entry) {
   json annotated = codec::result_to_json(
       *result, entry->id, {.include_desired = true, .include_uncompensated_output = true});
   annotate_result(annotated, entry->annotations);
+  if (entry->toolpath) annotated["toolpath"] = codec::toolpath_result_json(*entry->toolpath);
   auto result_json = std::make_shared<const json>(std::move(annotated));
   const JobStatus status = result->succeeded() ? JobStatus::kSucceeded : JobStatus::kFailed;
   outcome["progress"] = 1.0;
@@ -365,6 +369,7 @@ void JobManager::finish(const std::shared_ptr<Entry>& entry, JobStatus status, j
     entry->progress = outcome.value("progress", 1.0);
     entry->outcome = std::move(outcome);
     entry->job.reset();
+    entry->toolpath.reset();
   }
   if (result) cache_result(entry->id, result);
   const std::uint64_t bytes = store_.finished_bytes(entry->id);
