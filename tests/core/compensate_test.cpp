@@ -2,8 +2,8 @@
 // formulation of the same conventions) and against the laws the method must obey.
 #include <gtest/gtest.h>
 
-#include "quell/error.hpp"
 #include "quell/bspline.hpp"
+#include "quell/error.hpp"
 #include "quell/filter.hpp"
 #include "quell/job.hpp"
 #include "quell/plant.hpp"
@@ -163,8 +163,7 @@ TEST(Compensate, NoInitialConditionsIsTheUnconstrainedLeastSquares) {
     job.initial_derivatives = order;
     const CompensationResult constrained = compensate(job);
     ASSERT_TRUE(constrained.succeeded()) << order;
-    EXPECT_LE(free.axes[0].metrics.rms_error,
-              constrained.axes[0].metrics.rms_error * (1 + 1e-12))
+    EXPECT_LE(free.axes[0].metrics.rms_error, constrained.axes[0].metrics.rms_error * (1 + 1e-12))
         << "derivatives " << order;
   }
 }

@@ -29,8 +29,9 @@ TEST(HttpDetails, HeadOnGetRoutesGivesTheLengthAndNoBody) {
   ASSERT_EQ(server.wait_for_job(id)["status"], "succeeded");
 
   client::Connection connection("127.0.0.1", server.port());
-  const std::vector<std::string> targets{"/api/v1/health", "/api/v1/jobs", "/api/v1/jobs/" + id,
-                                         "/api/v1/jobs/" + id + "/result", "/", "/health"};
+  const std::vector<std::string> targets{
+      "/api/v1/health", "/api/v1/jobs", "/api/v1/jobs/" + id, "/api/v1/jobs/" + id + "/result", "/",
+      "/health"};
   for (const std::string& target : targets) {
     const client::Response get = connection.request("GET", target);
     const client::Response head = connection.request("HEAD", target);  // same connection
@@ -57,12 +58,16 @@ TEST(HttpDetails, OnlyTheDashboardIsServed) {
   const fs::path web = dir.path() / "web";
   for (const char* folder : {"js", "css", "vendor", "node_modules/uplot", "js/.cache"})
     fs::create_directories(web / folder);
-  const std::vector<std::string> served{"index.html", "screenshot.png", "js/main.js",
-                                        "css/app.css", "vendor/uPlot.esm.js"};
-  const std::vector<std::string> refused{".npmrc",         "package.json",
-                                         "package-lock.json", "README.md",
-                                         "node_modules/uplot/package.json", "js/.cache/x.js",
-                                         "js/data.json",   "vendor/notes.txt"};
+  const std::vector<std::string> served{"index.html", "screenshot.png", "js/main.js", "css/app.css",
+                                        "vendor/uPlot.esm.js"};
+  const std::vector<std::string> refused{".npmrc",
+                                         "package.json",
+                                         "package-lock.json",
+                                         "README.md",
+                                         "node_modules/uplot/package.json",
+                                         "js/.cache/x.js",
+                                         "js/data.json",
+                                         "vendor/notes.txt"};
   for (const auto& name : served) std::ofstream(web / name) << "file " << name;
   for (const auto& name : refused) std::ofstream(web / name) << "file " << name;
   ServerProcess server(dir.path() / "data", {"--web-root", web.string()});
@@ -102,7 +107,8 @@ TEST(HttpDetails, CsvQuotesAndDefusesAxisNames) {
             "\"'=HYPERLINK(\"\"http://x\"\")_desired\",\"'=HYPERLINK(\"\"http://x\"\")_command\","
             "\"'=HYPERLINK(\"\"http://x\"\")_predicted\"");
   // Numbers stay numbers: the guard is for text only (a row may start with a negative value).
-  const std::string row = csv.body.substr(header.size() + 2, csv.body.find("\r\n", header.size() + 2) - header.size() - 2);
+  const std::string row = csv.body.substr(
+      header.size() + 2, csv.body.find("\r\n", header.size() + 2) - header.size() - 2);
   EXPECT_EQ(std::count(row.begin(), row.end(), ','), 6);
   EXPECT_THAT(row, StartsWith("0,"));
 }

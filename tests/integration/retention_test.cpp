@@ -46,8 +46,9 @@ TEST(Retention, DeleteOfAFinishedJobRemovesItsFiles) {
   EXPECT_EQ(server.get("/api/v1/jobs/" + id).status, 404);
   EXPECT_EQ(server.get("/api/v1/jobs/" + id + "/result").status, 404);
   EXPECT_EQ(server.get("/api/v1/jobs/" + id + "/measurements").status, 404);
-  for (const fs::path& gone : {data / "jobs" / (id + ".json"), data / "results" / (id + ".json"),
-                               data / "results" / (id + ".outcome.json"), data / "measurements" / id})
+  for (const fs::path& gone :
+       {data / "jobs" / (id + ".json"), data / "results" / (id + ".json"),
+        data / "results" / (id + ".outcome.json"), data / "measurements" / id})
     EXPECT_FALSE(fs::exists(gone)) << gone;
   EXPECT_EQ(metric(server, "quell_store_bytes"), 0);
   EXPECT_EQ(server.del("/api/v1/jobs/" + id).status, 404);

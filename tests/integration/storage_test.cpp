@@ -69,11 +69,10 @@ TEST(Storage, WritesThatCannotBeStoredAre507WithoutPaths) {
   ASSERT_TRUE(server.started());
   replace_folder_by_file(data / "jobs");
   replace_folder_by_file(data / "plants");
-  const json plant = {{"name", "p"},
-                      {"model", tiny_job()["axes"][0]["plant"]["model"]}};
-  for (const auto& [route, body] : {std::pair<std::string, std::string>{"/api/v1/jobs",
-                                                                        tiny_job().dump()},
-                                    {"/api/v1/plants", plant.dump()}}) {
+  const json plant = {{"name", "p"}, {"model", tiny_job()["axes"][0]["plant"]["model"]}};
+  for (const auto& [route, body] :
+       {std::pair<std::string, std::string>{"/api/v1/jobs", tiny_job().dump()},
+        {"/api/v1/plants", plant.dump()}}) {
     const auto refused = server.post(route, body);
     EXPECT_EQ(refused.status, 507) << route << ": " << refused.body;
     const json error = json::parse(refused.body)["error"];
@@ -124,7 +123,8 @@ TEST(Storage, DamagedOutcomeOrResultRunsTheJobAgainAndIsReported) {
         << damaged;
     EXPECT_EQ(health["requeued"], 1) << damaged;
     EXPECT_THAT(server.log(), HasSubstr("is damaged")) << damaged;
-    EXPECT_THAT(server.get("/metrics").body, HasSubstr("quell_store_at_start{kind=\"requeued\"} 1"));
+    EXPECT_THAT(server.get("/metrics").body,
+                HasSubstr("quell_store_at_start{kind=\"requeued\"} 1"));
   }
 }
 

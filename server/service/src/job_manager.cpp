@@ -24,9 +24,9 @@ struct JobManager::Entry {
   std::atomic<bool> cancel_requested{false};
   std::shared_ptr<const CompensationJob> job;  ///< while queued or running
   std::int64_t started_ms = 0;
-  json outcome;             ///< the finished job's view (also on disk)
-  bool has_result = false;  ///< a C3 result exists (succeeded, or failed by the solver)
-  std::string result_checksum;  ///< of the stored result, checked when it is read
+  json outcome;                    ///< the finished job's view (also on disk)
+  bool has_result = false;         ///< a C3 result exists (succeeded, or failed by the solver)
+  std::string result_checksum;     ///< of the stored result, checked when it is read
   std::uint64_t stored_bytes = 0;  ///< its record and result on disk, once finished
   std::int64_t finished_ms = 0;
   json annotations;  ///< job_record.hpp: series, plants, learn_from (null: none)
@@ -332,12 +332,11 @@ void JobManager::finish(const std::shared_ptr<Entry>& entry, JobStatus status, j
   // ~35 ms each on the test VM, before the status changes). Until then the job is running.
   std::string checksum;
   try {
-    checksum = store_.put_finished(
-        entry->id,
-        result ? std::optional<std::string>(
-                     result->dump(-1, ' ', false, json::error_handler_t::replace))
-               : std::nullopt,
-        stored);
+    checksum = store_.put_finished(entry->id,
+                                   result ? std::optional<std::string>(result->dump(
+                                                -1, ' ', false, json::error_handler_t::replace))
+                                          : std::nullopt,
+                                   stored);
   } catch (const store::StorageError& error) {
     log_line("error", {{"event", "store_failed"}, {"job", entry->id}, {"message", error.what()}});
     // Not kept: a result that is not on disk would vanish with the process. The job says so;

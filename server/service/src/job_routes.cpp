@@ -100,12 +100,12 @@ HttpResponse queue_job(const Context& context, const json& body, QueuedJobExtras
                                 "at most " + std::to_string(max_samples) + " per axis");
     }
     if (static_cast<double>(samples) + hold > static_cast<double>(max_samples)) {
-      return error_response(
-          400, "too_many_samples", "settle_s",
-          "a hold of " + std::to_string(job.settle_s) + " s makes axis '" + job.axes[a].name +
-              "' " + std::to_string(samples) + " + " + std::to_string(std::llround(hold)) +
-              " samples; this service accepts at most " + std::to_string(max_samples) +
-              " per axis");
+      return error_response(400, "too_many_samples", "settle_s",
+                            "a hold of " + std::to_string(job.settle_s) + " s makes axis '" +
+                                job.axes[a].name + "' " + std::to_string(samples) + " + " +
+                                std::to_string(std::llround(hold)) +
+                                " samples; this service accepts at most " +
+                                std::to_string(max_samples) + " per axis");
     }
   }
   json record_extra = json::object();

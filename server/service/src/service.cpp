@@ -4,8 +4,8 @@
 #include <cctype>
 
 #include "quell/service/log.hpp"
-#include "quell/store/atomic_file.hpp"
 #include "quell/service/target.hpp"
+#include "quell/store/atomic_file.hpp"
 #include "routes.hpp"
 
 #ifndef QUELL_VERSION
@@ -134,10 +134,10 @@ HttpResponse Service::handle(const HttpRequest& request) {
   } catch (const store::StorageError& error) {
     return storage_refusal(error, request.target);
   } catch (const store::DamagedFile& error) {
-    HttpResponse response = error_response(
-        500, "result_damaged", "",
-        std::string(error.what()) +
-            "; it is not served: the service runs the job again on its next start");
+    HttpResponse response =
+        error_response(500, "result_damaged", "",
+                       std::string(error.what()) +
+                           "; it is not served: the service runs the job again on its next start");
     response.route = "error";
     return response;
   } catch (const std::exception& error) {
@@ -191,11 +191,13 @@ HttpResponse Service::route(const HttpRequest& request) {
     HttpResponse response;
     response.content_type = "text/plain; version=0.0.4; charset=utf-8";
     response.body = metrics_.render(jobs_.gauges());
-    response.body += "# HELP quell_store_at_start What the start-up check of --data found.\n"
-                     "# TYPE quell_store_at_start gauge\n";
-    response.body += "# HELP quell_store_bytes Finished jobs' records and results on disk.\n"
-                     "# TYPE quell_store_bytes gauge\nquell_store_bytes " +
-                     std::to_string(jobs_.stored_bytes()) + "\n";
+    response.body +=
+        "# HELP quell_store_at_start What the start-up check of --data found.\n"
+        "# TYPE quell_store_at_start gauge\n";
+    response.body +=
+        "# HELP quell_store_bytes Finished jobs' records and results on disk.\n"
+        "# TYPE quell_store_bytes gauge\nquell_store_bytes " +
+        std::to_string(jobs_.stored_bytes()) + "\n";
     for (const auto& [kind, count] : startup_.items())
       response.body += "quell_store_at_start{kind=\"" + kind + "\"} " + count.dump() + "\n";
     return response;

@@ -31,8 +31,8 @@ bool is_safe_segment(const std::string& segment) {
 bool is_dashboard_file(const std::vector<std::string>& parts) {
   static const std::vector<std::string> top_files{"index.html", "screenshot.png"};
   static const std::vector<std::string> asset_folders{"css", "js", "vendor"};
-  static const std::vector<std::string> asset_types{".js", ".css", ".svg", ".png", ".ico",
-                                                    ".woff2", ".map"};
+  static const std::vector<std::string> asset_types{".js",  ".css",   ".svg", ".png",
+                                                    ".ico", ".woff2", ".map"};
   for (const std::string& part : parts)
     if (part.empty() || part.front() == '.') return false;
   if (parts.size() == 1)
