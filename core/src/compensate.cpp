@@ -60,6 +60,7 @@ void validate_limit(const std::optional<double>& v, const std::string& field) {
 /// by one-sided second-order differences (Eq. 11).
 Eigen::VectorXd desired_initial_derivatives(const Eigen::VectorXd& x, double ts, int r) {
   Eigen::VectorXd z(r + 1);
+  if (r < 0) return z;  // no initial conditions: writing z(0) would overrun the empty vector
   const auto at = [&](Eigen::Index k) { return x(std::min<Eigen::Index>(k, x.size() - 1)); };
   z(0) = x(0);
   if (r >= 1) z(1) = (-3 * at(0) + 4 * at(1) - at(2)) / (2 * ts);
