@@ -6,6 +6,7 @@ add_library(quell_core
   src/filter.cpp
   src/gram.cpp
   src/least_squares.cpp
+  src/structured_normal.cpp
   src/qp.cpp
   src/limits.cpp
   src/band_search.cpp

@@ -14,11 +14,15 @@
 #include "quell/lookahead.hpp"
 #include "quell/metrics.hpp"
 #include "quell/qp.hpp"
+#include "structured_normal.hpp"
 
 namespace quell {
 namespace {
 
 constexpr int kMaxTrackedDerivative = 3;
+/// From this many control points on, full look-ahead factors H in stage form (O(n)) instead of
+/// densely (O(n^3)): the measured crossover, tests/bench/README.md.
+constexpr int kStructuredMinControlPoints = 100;
 /// lambda of a LearningStep that does not give one: conditioning only.
 constexpr double kDefaultLearningRegularization = 1e-6;
 
@@ -86,6 +90,27 @@ int sampled_derivatives(const CompensationJob& job) {
     return kMaxTrackedDerivative;
   return highest_weighted_order(job);
 }
+
+}  // namespace
+
+namespace detail {
+int& structured_min_control_points() {
+  // Measured crossover (tests/bench/README.md, "Full look-ahead at any length").
+  static int threshold = kStructuredMinControlPoints;
+  return threshold;
+}
+}  // namespace detail
+
+namespace {
+
+/// Full look-ahead without learning (whose update reads H itself) takes the O(n) stage form
+/// from the crossover on; below it the dense Cholesky is faster.
+bool use_structured(const AxisJob& axis, const std::vector<TrackingTerm>& terms) {
+  return !axis.learning && terms.front().basis->cols >= detail::structured_min_control_points() &&
+         detail::structured_form_applies(terms);
+}
+
+constexpr const char* kRankDeficient = "the filtered basis is numerically rank deficient";
 
 struct AxisSolve {
   AxisResult result;
@@ -213,11 +238,25 @@ AxisSolve solve_axis(const CompensationJob& job, const AxisJob& axis, const Spli
     }
     p = wr.p;
   } else if (!job.limits.any()) {
-    const NormalEquations ne = learning_normal_equations(plant, basis, terms, axis, u0, c, out);
-    const LeastSquaresSolution sol = solve_equality_constrained(ne, eq);
+    LeastSquaresSolution sol;
+    if (use_structured(axis, terms)) {
+      const detail::StructuredNormal factor(
+          plant, terms, [&](double f) { return !progress || progress(0.9 * f); });
+      if (factor.cancelled()) {
+        out.status = SolverStatus::kCancelled;
+        out.message = "cancelled";
+        return out;
+      }
+      if (factor.ok())
+        sol = solve_equality_constrained(factor, normal_right_hand_side(plant, terms), eq);
+      sol.rcond = factor.rcond();
+    } else {
+      const NormalEquations ne = learning_normal_equations(plant, basis, terms, axis, u0, c, out);
+      sol = solve_equality_constrained(ne, eq);
+    }
     out.rcond = sol.rcond;
     if (!sol.ok) {
-      out.message = "the filtered basis is numerically rank deficient (reciprocal condition " +
+      out.message = std::string(kRankDeficient) + " (reciprocal condition " +
                     std::to_string(sol.rcond) +
                     "); use fewer control points or a wider knot spacing";
       return out;
@@ -241,9 +280,25 @@ AxisSolve solve_axis(const CompensationJob& job, const AxisJob& axis, const Spli
         return out;
       }
     }
-    const NormalEquations ne = learning_normal_equations(plant, basis, terms, axis, u0, c, out);
     KinematicLimitConstraints limits(basis, plant, job.limits, ts);
-    const QpResult qp = solve_qp(ne, eq, limits);
+    QpResult qp;
+    if (use_structured(axis, terms)) {
+      const detail::StructuredNormal factor(
+          plant, terms, [&](double f) { return !progress || progress(0.5 * f); });
+      if (factor.cancelled()) {
+        out.status = SolverStatus::kCancelled;
+        out.message = "cancelled";
+        return out;
+      }
+      out.rcond = factor.rcond();
+      if (factor.ok())
+        qp = solve_qp(factor, normal_right_hand_side(plant, terms), eq, limits);
+      else
+        qp.message = kRankDeficient;
+    } else {
+      const NormalEquations ne = learning_normal_equations(plant, basis, terms, axis, u0, c, out);
+      qp = solve_qp(ne, eq, limits);
+    }
     out.iterations = qp.iterations;
     out.status = to_solver_status(qp.status);
     if (qp.status != QpStatus::kOptimal) {

@@ -30,6 +30,15 @@ NormalEquations build_normal_equations(const LinearSystem& plant,
   return ne;
 }
 
+Eigen::VectorXd normal_right_hand_side(const LinearSystem& plant,
+                                       const std::vector<TrackingTerm>& terms) {
+  Eigen::VectorXd b = Eigen::VectorXd::Zero(terms.front().basis->cols);
+  for (const TrackingTerm& t : terms)
+    if (t.weight != 0.0)
+      b += t.weight * t.weight * filtered_transpose_times(plant, *t.basis, t.target);
+  return b;
+}
+
 ScaledCholesky::ScaledCholesky(const Eigen::MatrixXd& H) : d(H.rows()) {
   for (Eigen::Index i = 0; i < H.rows(); ++i) d(i) = H(i, i) > 0 ? 1.0 / std::sqrt(H(i, i)) : 1.0;
   llt.compute(d.asDiagonal() * H * d.asDiagonal());
@@ -40,17 +49,29 @@ ScaledCholesky::ScaledCholesky(const Eigen::MatrixXd& H) : d(H.rows()) {
 
 LeastSquaresSolution solve_equality_constrained(const NormalEquations& ne,
                                                 const EqualityConstraints& eq) {
-  LeastSquaresSolution out;
   const ScaledCholesky f(ne.H);
+  if (!f.ok) {
+    LeastSquaresSolution out;
+    out.rcond = f.rcond;
+    return out;
+  }
+  LeastSquaresSolution out = solve_equality_constrained(f, ne.b, eq);
   out.rcond = f.rcond;
-  if (!f.ok) return out;
-  const Eigen::VectorXd& d = f.d;
-  const Eigen::LLT<Eigen::MatrixXd>& llt = f.llt;
+  return out;
+}
+
+LeastSquaresSolution solve_equality_constrained(const NormalSolver& factor,
+                                                const Eigen::VectorXd& b,
+                                                const EqualityConstraints& eq) {
+  LeastSquaresSolution out;
+  const Eigen::VectorXd& d = factor.scaling();
   // H^-1 v = D Hs^-1 D v.
   auto solve = [&](const Eigen::MatrixXd& v) -> Eigen::MatrixXd {
-    return d.asDiagonal() * llt.solve(d.asDiagonal() * v);
+    Eigen::MatrixXd x = d.asDiagonal() * v;
+    for (Eigen::Index j = 0; j < x.cols(); ++j) factor.solve_scaled_in_place(x.col(j));
+    return d.asDiagonal() * x;
   };
-  const Eigen::VectorXd p0 = solve(ne.b);
+  const Eigen::VectorXd p0 = solve(b);
   if (eq.Q.rows() == 0) {
     out.p = p0;
     out.lambda.resize(0);

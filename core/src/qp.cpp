@@ -7,6 +7,7 @@
 // All storage lives in QpWorkspace and is reused.
 #include "quell/qp.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -19,22 +20,34 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 
 void QpWorkspace::reserve(Eigen::Index n) {
   if (N_.rows() == n) return;
-  N_.resize(n, n);
-  V_.resize(n, n);
-  L_.resize(n, n);
-  for (Eigen::VectorXd* v : {&c_, &u_, &x_, &x0_, &z_, &z0_, &r_, &w_, &l_, &a_, &rhs_, &p_})
-    v->resize(n);
-  equality_.assign(static_cast<std::size_t>(n), 0);
-  id_.assign(static_cast<std::size_t>(n), -1);
-  active_ids_.reserve(static_cast<std::size_t>(n));
-  active_multipliers_.reserve(static_cast<std::size_t>(n));
+  for (Eigen::VectorXd* v : {&x_, &x0_, &z_, &z0_, &a_, &p_}) v->resize(n);
+  N_.resize(n, 0);
+  V_.resize(n, 0);
+  L_.resize(0, 0);
+  reserve_rows(std::min<Eigen::Index>(n, 64));
+}
+
+/// Room for q active rows (at most n), keeping the rows already there; grows geometrically, so
+/// a workspace reused for QPs of one size stops allocating after the first few.
+void QpWorkspace::reserve_rows(Eigen::Index q) {
+  const Eigen::Index n = N_.rows();
+  if (q <= N_.cols()) return;
+  q = std::min(n, std::max(q, 2 * N_.cols()));
+  N_.conservativeResize(n, q);
+  V_.conservativeResize(n, q);
+  L_.conservativeResize(q, q);
+  for (Eigen::VectorXd* v : {&c_, &u_, &r_, &w_, &l_, &rhs_}) v->conservativeResize(q);
+  equality_.resize(static_cast<std::size_t>(q), 0);
+  id_.resize(static_cast<std::size_t>(q), -1);
+  active_ids_.reserve(static_cast<std::size_t>(q));
+  active_multipliers_.reserve(static_cast<std::size_t>(q));
 }
 
 /// For a new row a: z0 = H^-1 a and w = N^T H^-1 a = V^T a. Both stay valid while rows are
 /// dropped (w loses the dropped entry), so the inner loop computes them once per row.
-void QpWorkspace::prepare(const Eigen::LLT<Eigen::MatrixXd>& llt, const Eigen::VectorXd& a) {
+void QpWorkspace::prepare(const NormalSolver& factor, const Eigen::VectorXd& a) {
   z0_ = a;
-  llt.solveInPlace(z0_);
+  factor.solve_scaled_in_place(z0_);
   w_.head(q_).noalias() = V_.leftCols(q_).transpose() * a;
 }
 
@@ -57,6 +70,7 @@ bool QpWorkspace::directions() {
 /// [w^T, a^T z0], whose Cholesky row is [l^T, sqrt(a^T z0 - l^T l)] = [l^T, sqrt(zn)].
 void QpWorkspace::add_row(const Eigen::VectorXd& a, double zn, double c, double u, bool equality,
                           long id) {
+  reserve_rows(q_ + 1);
   N_.col(q_) = a;
   V_.col(q_) = z0_;
   if (q_ > 0) L_.row(q_).head(q_) = l_.head(q_).transpose();
@@ -147,7 +161,7 @@ bool QpWorkspace::polish() {
   return du.allFinite();
 }
 
-QpStatus QpWorkspace::solve(const ScaledCholesky& factor, const Eigen::VectorXd& b,
+QpStatus QpWorkspace::solve(const NormalSolver& factor, const Eigen::VectorXd& b,
                             const EqualityConstraints& eq, ConstraintOracle& oracle,
                             const QpSettings& settings, std::span<const long> warm_start) {
   iterations_ = 0;
@@ -159,11 +173,10 @@ QpStatus QpWorkspace::solve(const ScaledCholesky& factor, const Eigen::VectorXd&
   reserve(n);
   q_ = 0;
   // Scaled variables x = D^-1 p make H well balanced (boundary columns are much smaller).
-  const Eigen::VectorXd& d = factor.d;
-  const Eigen::LLT<Eigen::MatrixXd>& llt = factor.llt;
+  const Eigen::VectorXd& d = factor.scaling();
   // Objective 1/2 x^T (D H D) x - (D b)^T x (same minimizer as p^T H p - 2 b^T p).
   x0_ = d.cwiseProduct(b);
-  llt.solveInPlace(x0_);
+  factor.solve_scaled_in_place(x0_);
   x_ = x0_;
   const auto dependent = [&] {
     message_ = "the active limits are numerically dependent";
@@ -180,7 +193,7 @@ QpStatus QpWorkspace::solve(const ScaledCholesky& factor, const Eigen::VectorXd&
   // Equalities first; their multipliers are free in sign.
   for (Eigen::Index i = 0; i < eq.Q.rows(); ++i) {
     a_ = d.cwiseProduct(eq.Q.row(i).transpose());
-    prepare(llt, a_);
+    prepare(factor, a_);
     if (!directions()) return dependent();
     const double zn = z_.dot(a_);
     if (!(zn > 1e-14 * a_.squaredNorm())) {  // D H D has a unit diagonal
@@ -198,7 +211,7 @@ QpStatus QpWorkspace::solve(const ScaledCholesky& factor, const Eigen::VectorXd&
       double c = 0;
       oracle.constraint_into(id, a_, c);
       a_.array() *= d.array();
-      prepare(llt, a_);
+      prepare(factor, a_);
       if (!directions()) return dependent();
       // A guess nearly dependent on the rows already in (e.g. a neighbouring sample's row once
       // the columns that told them apart are committed) would make S ill conditioned: skip it.
@@ -231,7 +244,7 @@ QpStatus QpWorkspace::solve(const ScaledCholesky& factor, const Eigen::VectorXd&
     double cn = 0;
     oracle.constraint_into(next, a_, cn);
     a_.array() *= d.array();
-    prepare(llt, a_);
+    prepare(factor, a_);
     double u_new = 0;
     for (;;) {  // step 2 of the paper: move until `next` is satisfied, dropping blocking rows
       if (++iterations_ > settings.max_iterations) {
@@ -289,8 +302,15 @@ QpResult solve_qp(const NormalEquations& ne, const EqualityConstraints& eq,
     out.message = "the filtered basis is numerically rank deficient";
     return out;
   }
+  return solve_qp(f, ne.b, eq, oracle, settings);
+}
+
+QpResult solve_qp(const NormalSolver& factor, const Eigen::VectorXd& b,
+                  const EqualityConstraints& eq, ConstraintOracle& oracle,
+                  const QpSettings& settings) {
+  QpResult out;
   QpWorkspace ws;
-  out.status = ws.solve(f, ne.b, eq, oracle, settings);
+  out.status = ws.solve(factor, b, eq, oracle, settings);
   out.iterations = ws.iterations();
   out.message = ws.message();
   if (out.status != QpStatus::kOptimal) return out;

@@ -27,6 +27,10 @@ struct TrackingTerm {
 NormalEquations build_normal_equations(const LinearSystem& plant,
                                        const std::vector<TrackingTerm>& terms);
 
+/// b of the normal equations alone (one adjoint pass per term), for the structured path.
+Eigen::VectorXd normal_right_hand_side(const LinearSystem& plant,
+                                       const std::vector<TrackingTerm>& terms);
+
 /// Equality constraints Q p = z (Eq. 11).
 struct EqualityConstraints {
   Eigen::MatrixXd Q;  ///< c x (n+1)
@@ -43,19 +47,36 @@ struct LeastSquaresSolution {
 /// Smallest reciprocal condition number accepted for the scaled normal matrix.
 inline constexpr double kMinReciprocalCondition = 1e-14;
 
+/// A factor of the Jacobi-scaled normal matrix D H D, D = diag(H)^-1/2, as the KKT and QP
+/// solvers use it: dense (ScaledCholesky) or structured (structured_normal.hpp, long jobs).
+class NormalSolver {
+ public:
+  virtual ~NormalSolver() = default;
+  virtual const Eigen::VectorXd& scaling() const = 0;  ///< the diagonal of D
+  /// x <- (D H D)^-1 x.
+  virtual void solve_scaled_in_place(Eigen::Ref<Eigen::VectorXd> x) const = 0;
+};
+
 /// Cholesky factor of the Jacobi-scaled normal matrix D H D, D = diag(H)^-1/2: boundary
 /// columns have short supports and much smaller norms than interior ones.
-struct ScaledCholesky {
+struct ScaledCholesky final : NormalSolver {
   Eigen::VectorXd d;                ///< the diagonal of D
   Eigen::LLT<Eigen::MatrixXd> llt;  ///< of D H D
   double rcond = 0;                 ///< reciprocal condition estimate of D H D
   bool ok = false;                  ///< positive definite with rcond >= kMinReciprocalCondition
   explicit ScaledCholesky(const Eigen::MatrixXd& H);
+  const Eigen::VectorXd& scaling() const override { return d; }
+  void solve_scaled_in_place(Eigen::Ref<Eigen::VectorXd> x) const override { llt.solveInPlace(x); }
 };
 
 /// Solves the KKT system of Eq. 12 by the range-space method: a Cholesky factor of the
 /// Jacobi-scaled H (checked by its condition estimate) and a small Schur complement for lambda.
 LeastSquaresSolution solve_equality_constrained(const NormalEquations& ne,
+                                                const EqualityConstraints& eq);
+
+/// The same with H given by its factor (`factor` must be ok); rcond is left to the caller.
+LeastSquaresSolution solve_equality_constrained(const NormalSolver& factor,
+                                                const Eigen::VectorXd& b,
                                                 const EqualityConstraints& eq);
 
 }  // namespace quell

@@ -62,6 +62,11 @@ struct QpResult {
 QpResult solve_qp(const NormalEquations& ne, const EqualityConstraints& eq,
                   ConstraintOracle& oracle, const QpSettings& settings = {});
 
+/// The same with H given by its factor (dense or structured; `factor` must be ok).
+QpResult solve_qp(const NormalSolver& factor, const Eigen::VectorXd& b,
+                  const EqualityConstraints& eq, ConstraintOracle& oracle,
+                  const QpSettings& settings = {});
+
 /// The same solver with reusable storage, for many QPs of one size (the windows of a limited
 /// look-ahead solve): once sized it does not allocate, H comes as its (cacheable) factor, and
 /// `warm_start` may guess the active set (e.g. the previous window's, in this window's ids).
@@ -70,8 +75,8 @@ QpResult solve_qp(const NormalEquations& ne, const EqualityConstraints& eq,
 /// same unique optimum as a cold start.
 class QpWorkspace {
  public:
-  /// `factor` must be ScaledCholesky(H) with factor.ok.
-  QpStatus solve(const ScaledCholesky& factor, const Eigen::VectorXd& b,
+  /// `factor` must be a factor of H (ScaledCholesky or structured) that is ok.
+  QpStatus solve(const NormalSolver& factor, const Eigen::VectorXd& b,
                  const EqualityConstraints& eq, ConstraintOracle& oracle,
                  const QpSettings& settings = {}, std::span<const long> warm_start = {});
 
@@ -86,7 +91,8 @@ class QpWorkspace {
 
  private:
   void reserve(Eigen::Index n);
-  void prepare(const Eigen::LLT<Eigen::MatrixXd>& llt, const Eigen::VectorXd& a);
+  void reserve_rows(Eigen::Index q);
+  void prepare(const NormalSolver& factor, const Eigen::VectorXd& a);
   bool directions();
   void add_row(const Eigen::VectorXd& a, double zn, double c, double u, bool equality, long id);
   void drop_row(Eigen::Index j);
@@ -97,7 +103,8 @@ class QpWorkspace {
 
   Eigen::Index q_ = 0;  // active rows (equalities first)
   // Scaled rows a_i, H^-1 a_i, and the Cholesky factor L of S = N^T H^-1 N, kept up to date as
-  // rows come and go.
+  // rows come and go. Columns for the active rows grow on demand (n x n would be 20 GB at
+  // n = 50,000 unknowns), and are kept for the next solve.
   Eigen::MatrixXd N_, V_, L_;
   Eigen::VectorXd c_, u_, x_, x0_, z_, z0_, r_, w_, l_, a_, rhs_, p_, lambda_;
   std::vector<char> equality_;
