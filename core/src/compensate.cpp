@@ -22,7 +22,7 @@ namespace {
 constexpr int kMaxTrackedDerivative = 3;
 /// From this many control points on, full look-ahead factors H in stage form (O(n)) instead of
 /// densely (O(n^3)): the measured crossover, tests/bench/README.md.
-constexpr int kStructuredMinControlPoints = 100;
+constexpr int kStructuredMinControlPoints = 250;
 /// lambda of a LearningStep that does not give one: conditioning only.
 constexpr double kDefaultLearningRegularization = 1e-6;
 
@@ -292,7 +292,11 @@ AxisSolve solve_axis(const CompensationJob& job, const AxisJob& axis, const Spli
       }
       out.rcond = factor.rcond();
       if (factor.ok())
-        qp = solve_qp(factor, normal_right_hand_side(plant, terms), eq, limits);
+        // The active set grows with the trajectory (every binding stretch adds rows): a cap
+        // that suits 10^4 samples would stop a long job that is converging.
+        qp = solve_qp(factor, normal_right_hand_side(plant, terms), eq, limits,
+                      {.max_iterations = std::max(QpSettings{}.max_iterations,
+                                                  4 * static_cast<int>(factor.size()))});
       else
         qp.message = kRankDeficient;
     } else {

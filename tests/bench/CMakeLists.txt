@@ -55,3 +55,10 @@ target_link_libraries(quell_bench_machine_stalls PRIVATE Threads::Threads quell_
 # model-error corners; Markdown table on stdout (tests/bench/README.md).
 add_executable(quell_bench_learning learning_table.cpp)
 quell_bench_reads_test_data(quell_bench_learning)
+
+# Full look-ahead at any length (issue 20): dense/structured crossover and the 10^4..10^7
+# sample scaling table, unconstrained and with binding limits (child processes, peak RSS).
+add_executable(quell_bench_full_lookahead full_lookahead_scaling.cpp patent_methods.cpp
+                                          patent_scaling.cpp)
+quell_bench_reads_test_data(quell_bench_full_lookahead)
+target_include_directories(quell_bench_full_lookahead PRIVATE ${PROJECT_SOURCE_DIR}/core/src)

@@ -415,9 +415,10 @@ void run_checks(const CompensationJob& seed, const std::vector<Outcome>& t1a,
 
 int main(int argc, char** argv) {
   std::vector<std::string> args(argv + 1, argv + argc);
-  if (!args.empty() && args[0] == "--child" && args.size() == 5)
-    return quell::bench::run_scaling_child(
-        {std::stol(args[1]), std::stod(args[2]), std::stol(args[3]), std::stol(args[4])});
+  if (!args.empty() && args[0] == "--child" && args.size() == 7)
+    return quell::bench::run_scaling_child({std::stol(args[1]), std::stod(args[2]),
+                                            std::stol(args[3]), std::stol(args[4]),
+                                            std::stod(args[5]), std::stod(args[6])});
   bool quick = false, checks = false, scaling = true;
   std::string csv;
   for (std::size_t i = 0; i < args.size(); ++i) {

@@ -39,6 +39,8 @@ int run_scaling_child(const ScalingCase& c) {
   job.sample_time_s = ts;
   job.axes.push_back({"x", path.x, testing::seed_x()});
   job.spline = {.degree = 5, .knot_spacing_samples = c.knot_spacing_samples};
+  if (c.velocity_limit > 0) job.limits.command.velocity() = c.velocity_limit;
+  if (c.acceleration_limit > 0) job.limits.command.acceleration() = c.acceleration_limit;
   if (c.window_samples > 0)
     job.lookahead = {LookaheadMode::kLimited, static_cast<int>(c.window_samples),
                      static_cast<int>(c.commit_samples)};
@@ -49,9 +51,9 @@ int run_scaling_child(const ScalingCase& c) {
     std::printf("fail %s: %s\n", to_string(r.solver.status), r.solver.message.c_str());
     return 1;
   }
-  std::printf("ok %ld %.3f %.3f %.3f %.3f %.6g\n",
+  std::printf("ok %ld %.3f %.3f %.3f %.3f %.6g %d\n",
               static_cast<long>(r.axes[0].control_points.size()), cpu, r.solver.solve_ms, base,
-              self_peak_rss_mb(), r.axes[0].metrics.rms_error);
+              self_peak_rss_mb(), r.axes[0].metrics.rms_error, r.solver.iterations);
   return 0;
 }
 
@@ -78,10 +80,12 @@ ScalingResult run_scaling_case(const std::string& self, const ScalingCase& c, in
                                 std::to_string(c.samples),
                                 std::to_string(c.knot_spacing_samples),
                                 std::to_string(c.window_samples),
-                                std::to_string(c.commit_samples)};
-    char* argv[7];
-    for (int i = 0; i < 6; ++i) argv[i] = const_cast<char*>(args[i].c_str());
-    argv[6] = nullptr;
+                                std::to_string(c.commit_samples),
+                                std::to_string(c.velocity_limit),
+                                std::to_string(c.acceleration_limit)};
+    char* argv[9];
+    for (int i = 0; i < 8; ++i) argv[i] = const_cast<char*>(args[i].c_str());
+    argv[8] = nullptr;
     execv(self.c_str(), argv);
     _exit(127);
   }
@@ -108,7 +112,7 @@ ScalingResult run_scaling_case(const std::string& self, const ScalingCase& c, in
   }
   double rms_error = 0;
   in >> out.control_points >> out.cpu_ms >> out.solve_ms >> out.base_rss_mb >> out.peak_rss_mb >>
-      rms_error;
+      rms_error >> out.iterations;
   out.ok = static_cast<bool>(in);
   if (!out.ok) out.message = "unreadable child output: " + text;
   return out;

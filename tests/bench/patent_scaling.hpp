@@ -13,6 +13,8 @@ struct ScalingCase {
   double knot_spacing_samples = 200;
   long window_samples = 0;  ///< 0: full look-ahead
   long commit_samples = 0;
+  double velocity_limit = 0;      ///< command limits, mm/s and mm/s^2; 0: none
+  double acceleration_limit = 0;
 };
 
 struct ScalingResult {
@@ -24,10 +26,12 @@ struct ScalingResult {
   double solve_ms = 0;     ///< solver.solve_ms, wall
   double base_rss_mb = 0;  ///< the child's peak RSS (VmHWM) before building the job, MB
   double peak_rss_mb = 0;  ///< the child's peak RSS (VmHWM) after the solve, MB
+  int iterations = 0;      ///< solver.iterations (QP iterations with limits)
 };
 
-/// The child's side: builds the one-axis butterfly job of `c` (seed X plant, degree 5, no
-/// limits), compensates it once and prints one line for the parent. Returns the exit code.
+/// The child's side: builds the one-axis butterfly job of `c` (seed X plant, degree 5, the
+/// case's command limits), compensates it once and prints one line for the parent. Returns the
+/// exit code.
 int run_scaling_child(const ScalingCase& c);
 
 /// The parent's side: runs `c` in a child (`self` is this program's path), killed after
