@@ -7,6 +7,7 @@ add_library(quell_core
   src/gram.cpp
   src/least_squares.cpp
   src/structured_normal.cpp
+  src/limits_ipm.cpp
   src/qp.cpp
   src/limits.cpp
   src/band_search.cpp

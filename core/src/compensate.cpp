@@ -5,6 +5,7 @@
 #include <cstdio>
 
 #include "compare.hpp"
+#include "limits_ipm.hpp"
 #include "quell/baselines.hpp"
 #include "quell/error.hpp"
 #include "quell/filter.hpp"
@@ -283,22 +284,49 @@ AxisSolve solve_axis(const CompensationJob& job, const AxisJob& axis, const Spli
     KinematicLimitConstraints limits(basis, plant, job.limits, ts);
     QpResult qp;
     if (use_structured(axis, terms)) {
-      const detail::StructuredNormal factor(
-          plant, terms, [&](double f) { return !progress || progress(0.5 * f); });
+      detail::StructuredNormal factor(plant, terms,
+                                      [&](double f) { return !progress || progress(0.3 * f); });
       if (factor.cancelled()) {
         out.status = SolverStatus::kCancelled;
         out.message = "cancelled";
         return out;
       }
       out.rcond = factor.rcond();
-      if (factor.ok())
+      if (factor.ok()) {
+        const Eigen::VectorXd b = normal_right_hand_side(plant, terms);
+        bool solved = false;
+        if (!job.limits.output.any()) {
+          // Command limits touch one knot span per row: the interior-point method keeps the
+          // stage form (O(n) per step); the dual active set needs O(n q) per active row.
+          std::vector<detail::BandLimit> rows;
+          for (int order = 1; order <= kMaxTrackedDerivative; ++order)
+            if (const auto& limit = job.limits.command.by_order[order - 1])
+              rows.push_back({&basis.N(order), *limit});
+          const detail::IpmResult ipm = detail::solve_band_limits_ipm(
+              factor, b, eq, rows, [&](double f) { return !progress || progress(0.3 + 0.6 * f); });
+          if (ipm.cancelled) {
+            out.status = SolverStatus::kCancelled;
+            out.message = "cancelled";
+            return out;
+          }
+          if (ipm.converged && limits.worst_ratio(ipm.p) <= 1 + 1e-9) {
+            qp.status = QpStatus::kOptimal;
+            qp.p = ipm.p;
+            qp.iterations = ipm.iterations;
+            solved = true;
+          } else {
+            factor.refactor({});  // back to H for the active-set method and its messages
+          }
+        }
         // The active set grows with the trajectory (every binding stretch adds rows): a cap
         // that suits 10^4 samples would stop a long job that is converging.
-        qp = solve_qp(factor, normal_right_hand_side(plant, terms), eq, limits,
-                      {.max_iterations = std::max(QpSettings{}.max_iterations,
-                                                  4 * static_cast<int>(factor.size()))});
-      else
+        if (!solved)
+          qp = solve_qp(factor, b, eq, limits,
+                        {.max_iterations = std::max(QpSettings{}.max_iterations,
+                                                    4 * static_cast<int>(factor.size()))});
+      } else {
         qp.message = kRankDeficient;
+      }
     } else {
       const NormalEquations ne = learning_normal_equations(plant, basis, terms, axis, u0, c, out);
       qp = solve_qp(ne, eq, limits);

@@ -73,11 +73,23 @@ StructuredNormal::StructuredNormal(const LinearSystem& plant,
                                    const std::function<bool(double)>& progress) {
   if (!build_stages(plant, terms, progress)) return;
   compute_diagonal();
-  d_.resize(n_);
-  for (Eigen::Index j = 0; j < n_; ++j) d_(j) = diag_(j) > 0 ? 1.0 / std::sqrt(diag_(j)) : 1.0;
+  scale_from_diagonal();
   if (!factor(progress)) return;
   rcond_ = estimate_rcond();
   ok_ = std::isfinite(rcond_) && rcond_ >= kMinReciprocalCondition;
+}
+
+void StructuredNormal::scale_from_diagonal() {
+  d_.resize(n_);
+  for (Eigen::Index j = 0; j < n_; ++j) d_(j) = diag_(j) > 0 ? 1.0 / std::sqrt(diag_(j)) : 1.0;
+}
+
+bool StructuredNormal::refactor(const Eigen::MatrixXd& stage_terms) {
+  terms_ = stage_terms;
+  compute_diagonal();
+  scale_from_diagonal();
+  ok_ = factor({});
+  return ok_;
 }
 
 bool StructuredNormal::build_stages(const LinearSystem& plant,
@@ -171,6 +183,9 @@ void StructuredNormal::compute_diagonal() {
       s = sh.M.topRows(S_) * x;
     }
     diag_(j) = sum + s.dot(Gamma * s);
+    const int w = m_ + 1;
+    if (terms_.size() > 0)
+      for (int g = first; g <= last; ++g) diag_(j) += terms_((j - g) * (w + 1), g);
   };
   for (int g = G_ - 1; g >= 0; --g) {
     if (g == G_ - 1) {
@@ -199,6 +214,9 @@ bool StructuredNormal::factor(const std::function<bool(double)>& progress) {
     const Shape& sh = shapes_[shape_of_[g]];
     PM.noalias() = P * sh.M;
     Q = sh.W;
+    if (terms_.size() > 0)
+      Q.bottomRightCorner(m_ + 1, m_ + 1) +=
+          Eigen::Map<const Eigen::MatrixXd>(terms_.col(g).data(), m_ + 1, m_ + 1);
     Q.noalias() += sh.M.transpose() * PM;
     const double qvv = Q(nz_, nz_);
     const double dj = d_(g + m_);

@@ -47,9 +47,16 @@ class StructuredNormal final : public NormalSolver {
   const Eigen::VectorXd& scaling() const override { return d_; }
   void solve_scaled_in_place(Eigen::Ref<Eigen::VectorXd> x) const override;
 
-  Eigen::VectorXd solve(const Eigen::VectorXd& b) const;     ///< H^-1 b (after ok())
-  Eigen::VectorXd multiply(const Eigen::VectorXd& p) const;  ///< H p
-  std::size_t bytes() const;                                 ///< storage held, for reports
+  /// Factors H + T instead, T block diagonal with stage g's (m + 1) x (m + 1) block on
+  /// p_g..p_g+m, stored column-major in column g of `stage_terms` (a barrier Hessian A^T D A
+  /// for limit rows that touch one stage each). Empty: H itself. No condition estimate.
+  bool refactor(const Eigen::MatrixXd& stage_terms);
+
+  Eigen::VectorXd solve(const Eigen::VectorXd& b) const;  ///< (H + T)^-1 b (after ok())
+  /// H p, without the stage terms of refactor().
+  Eigen::VectorXd multiply(const Eigen::VectorXd& p) const;
+  int degree() const { return m_; }
+  std::size_t bytes() const;  ///< storage held, for reports
 
  private:
   struct Shape {
@@ -59,6 +66,7 @@ class StructuredNormal final : public NormalSolver {
   bool build_stages(const LinearSystem& plant, const std::vector<TrackingTerm>& terms,
                     const std::function<bool(double)>& progress);
   void compute_diagonal();
+  void scale_from_diagonal();
   bool factor(const std::function<bool(double)>& progress);
   double estimate_rcond() const;
 
@@ -69,6 +77,7 @@ class StructuredNormal final : public NormalSolver {
   int G_ = 0;  // stages, n - m
   std::vector<Shape> shapes_;
   std::vector<int> shape_of_;          // per stage
+  Eigen::MatrixXd terms_;              // stage terms of refactor(), (m + 1)^2 x G, or empty
   Eigen::MatrixXd K_;                  // nz x G: v_g = lv_g / Qvv_g - K_g^T z_g
   Eigen::VectorXd Qvv_;                // G pivots
   Eigen::LLT<Eigen::MatrixXd> first_;  // of the scaled Hessian in p_0..p_m-1 after elimination
