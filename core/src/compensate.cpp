@@ -194,7 +194,8 @@ AxisSolve solve_axis(const CompensationJob& job, const AxisJob& axis, const Spli
   const double u0 = r.desired(0);
   std::vector<TrackingTerm> terms;
   terms.push_back({&basis.N(0), r.desired.array() - u0, 1.0});
-  Eigen::VectorXd derivative = r.desired;
+  Eigen::VectorXd derivative;  // copied only when weighted: E doubles of fresh memory
+  if (highest_weighted_order(job) > 0) derivative = r.desired;
   for (int order = 1; order <= highest_weighted_order(job); ++order) {
     derivative = gradient(derivative, ts);
     if (job.tracking_weights[order - 1] > 0)

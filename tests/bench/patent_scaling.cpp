@@ -8,6 +8,7 @@
 #include <cstring>
 #include <fstream>
 #include <sstream>
+#include <utility>
 
 #include "../test_plants.hpp"
 #include "patent_methods.hpp"
@@ -33,11 +34,12 @@ int run_scaling_child(const ScalingCase& c) {
   const double base = self_peak_rss_mb();
   constexpr double ts = 1e-4;
   // Turns = duration / 1 s: the seed's angular speed profile at every length.
-  const PlanarPath path =
-      butterfly(c.samples, static_cast<double>(c.samples - 1) * ts, seed_scale());
   CompensationJob job;
   job.sample_time_s = ts;
-  job.axes.push_back({"x", path.x, testing::seed_x()});
+  {  // only x is the job's: y is freed before the solve, so peak RSS holds no generator data
+    PlanarPath path = butterfly(c.samples, static_cast<double>(c.samples - 1) * ts, seed_scale());
+    job.axes.push_back({"x", std::move(path.x), testing::seed_x()});
+  }
   job.spline = {.degree = 5, .knot_spacing_samples = c.knot_spacing_samples};
   if (c.velocity_limit > 0) job.limits.command.velocity() = c.velocity_limit;
   if (c.acceleration_limit > 0) job.limits.command.acceleration() = c.acceleration_limit;
