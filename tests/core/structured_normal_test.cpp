@@ -2,6 +2,7 @@
 // expected values are independent of the code under test: H comes from gram.cpp (column
 // simulations and observability Gramians, itself checked against the dense filtered basis in
 // filter_test.cpp) and is solved by Eigen's dense Cholesky; the stage form shares neither.
+#include <limits>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -180,19 +181,50 @@ TEST(StructuredNormal, CompensateEqualsDenseWithInitialConditionsTrackingAndSett
   expect_paths_agree(job, "control points, settle");
 }
 
+/// The limits QP through both paths: the dual active set on the dense factor, and on the stage
+/// form the interior-point method for command limits (limits_ipm.cpp) or the dual active set
+/// when an output limit is set.
+void expect_limited_paths_agree(const CompensationJob& job, const std::string& what) {
+  const CompensationResult dense = compensate_with(job, 1 << 30);
+  const CompensationResult structured = compensate_with(job, 0);
+  ASSERT_TRUE(dense.succeeded()) << what << ": " << dense.solver.message;
+  ASSERT_TRUE(structured.succeeded()) << what << ": " << structured.solver.message;
+  EXPECT_GT(dense.solver.iterations, 2) << what;  // the limits bind
+  EXPECT_LE(relative(structured.axes[0].control_points, dense.axes[0].control_points), 1e-9)
+      << what << ": " << structured.solver.iterations << " structured iterations";
+  const DerivativePeaks& peak = structured.axes[0].metrics.command_peak;
+  const auto& limit = job.limits.command;
+  const double peaks[] = {peak.velocity, peak.acceleration, peak.jerk};
+  for (int r = 0; r < 3; ++r) {
+    const double bound = limit.by_order[r].value_or(std::numeric_limits<double>::infinity());
+    EXPECT_LE(peaks[r], bound * (1 + 1e-9)) << what << ", order " << r + 1;
+  }
+}
+
 TEST(StructuredNormal, CompensateEqualsDenseWithBindingLimits) {
   CompensationJob job = seed_like_job(20001, 100);
   const DerivativePeaks free = compensate(job).axes.at(0).metrics.command_peak;
   job.limits.command.velocity() = 0.8 * free.velocity;
   job.limits.command.acceleration() = 0.8 * free.acceleration;
-  const CompensationResult dense = compensate_with(job, 1 << 30);
-  const CompensationResult structured = compensate_with(job, 0);
-  ASSERT_TRUE(dense.succeeded()) << dense.solver.message;
-  ASSERT_TRUE(structured.succeeded()) << structured.solver.message;
-  EXPECT_GT(dense.solver.iterations, 2);
-  EXPECT_LE(relative(structured.axes[0].control_points, dense.axes[0].control_points), 1e-9);
-  EXPECT_LE(structured.axes[0].metrics.command_peak.velocity,
-            *job.limits.command.velocity() * (1 + 1e-9));
+  expect_limited_paths_agree(job, "velocity and acceleration");
+  job.limits.command.jerk() = 0.7 * free.jerk;
+  job.initial_derivatives = 1;
+  expect_limited_paths_agree(job, "velocity, acceleration and jerk");
+  job.limits.command = {};
+  job.limits.output.velocity() = 0.8 * free.velocity;  // dual active set on the stage form
+  expect_limited_paths_agree(job, "output velocity");
+}
+
+TEST(StructuredNormal, CancelStopsTheLimitSolve) {
+  CompensationJob job = seed_like_job(100001, 100);
+  job.limits.command.velocity() = 10;
+  bool late = false;
+  const CompensationResult r = compensate(job, [&](double f) {
+    late = late || f > 0.3;  // past the factorization: inside the interior-point iterations
+    return !(late && f > 0.35);
+  });
+  EXPECT_EQ(r.solver.status, SolverStatus::kCancelled) << r.solver.message;
+  EXPECT_TRUE(r.axes.empty());
 }
 
 TEST(StructuredNormal, RefusesIllConditionedBasisWithTheDenseMessage) {
