@@ -296,7 +296,7 @@ AxisSolve solve_axis(const CompensationJob& job, const AxisJob& axis, const Spli
       if (factor.ok()) {
         const Eigen::VectorXd b = normal_right_hand_side(plant, terms);
         bool solved = false;
-        if (!job.limits.output.any()) {
+        if (!job.limits.output.any() && factor.size() >= detail::ipm_min_control_points()) {
           // Command limits touch one knot span per row: the interior-point method keeps the
           // stage form (O(n) per step); the dual active set needs O(n q) per active row.
           std::vector<detail::BandLimit> rows;

@@ -13,6 +13,7 @@
 namespace quell::detail {
 namespace {
 
+constexpr int kIpmMinControlPoints = 1000;  // measured crossover, tests/bench/README.md
 constexpr int kMaxIterations = 80;
 constexpr int kMaxRounds = 4;    // screening rounds (each a full interior-point solve)
 constexpr double kScreen = 0.5;  // rows with |a_i^T p| / L_r above this at the start are kept
@@ -239,6 +240,11 @@ IpmResult run(StructuredNormal& factor, const Eigen::VectorXd& b, const Equality
 }
 
 }  // namespace
+
+int& ipm_min_control_points() {
+  static int threshold = kIpmMinControlPoints;
+  return threshold;
+}
 
 IpmResult solve_band_limits_ipm(StructuredNormal& factor, const Eigen::VectorXd& b,
                                 const EqualityConstraints& eq, const std::vector<BandLimit>& limits,

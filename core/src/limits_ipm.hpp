@@ -17,6 +17,11 @@
 
 namespace quell::detail {
 
+/// Control points from which compensate() takes the interior-point method for command limits
+/// on the stage form (below it the dual active set is faster; tests/bench/README.md). A test
+/// or benchmark may move it.
+int& ipm_min_control_points();
+
 struct BandLimit {
   const BandedMatrix* Nr = nullptr;  ///< N_r, same row layout as the factor's stages
   double value = 0;                  ///< L_r > 0

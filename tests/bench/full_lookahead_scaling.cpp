@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "../test_plants.hpp"
+#include "limits_ipm.hpp"
 #include "patent_methods.hpp"
 #include "patent_path.hpp"
 #include "patent_scaling.hpp"
@@ -94,6 +95,30 @@ void crossover() {
   std::printf("\n");
 }
 
+/// The limits' method: dual active set against the interior-point method on the stage form.
+void limits_crossover() {
+  std::printf(
+      "### Limits on the stage form: dual active set against interior point (compensate CPU, "
+      "v 60, a 2000)\n\n");
+  std::printf("| control points | samples | dual active set [ms] | interior point [ms] |\n");
+  std::printf("|---:|---:|---:|---:|\n");
+  int& threshold = quell::detail::ipm_min_control_points();
+  const int saved = threshold;
+  for (const long samples : {50001L, 100001L, 200001L, 300001L}) {
+    CompensationJob job = one_axis_job(samples);
+    job.limits.command.velocity() = 60;
+    job.limits.command.acceleration() = 2000;
+    threshold = 1 << 30;
+    const double active = best_cpu_ms(job, 0, 2);
+    threshold = 0;
+    const double ipm = best_cpu_ms(job, 0, 2);
+    std::printf("| %ld | %ld | %.1f | %.1f |\n", (samples - 1) / 200 + 5, samples, active, ipm);
+    std::fflush(stdout);
+  }
+  threshold = saved;
+  std::printf("\n");
+}
+
 void scaling(const std::string& self, long max_samples, long max_limited_samples) {
   std::printf(
       "### Full look-ahead scaling (one axis, seed X, spacing 200, degree 5, child processes)\n\n");
@@ -159,6 +184,7 @@ int main(int argc, char** argv) {
     }
   }
   if (run_crossover) crossover();
+  if (run_crossover) limits_crossover();
   if (run_scaling) scaling("/proc/self/exe", max_samples, max_limited_samples);
   return 0;
 }

@@ -7,6 +7,7 @@
 
 #include <gtest/gtest.h>
 
+#include "limits_ipm.hpp"
 #include "quell/filter.hpp"
 #include "quell/job.hpp"
 #include "quell/least_squares.hpp"
@@ -132,13 +133,18 @@ TEST(StructuredNormal, EqualsDenseOnRandomNonUniformKnotsAndTrackingWeights) {
   }
 }
 
-/// compensate() on one job through both paths (the crossover moved to force each).
-CompensationResult compensate_with(const CompensationJob& job, int structured_from) {
+/// compensate() on one job through both paths (the crossovers moved to force each: 0 takes the
+/// stage form and, for command limits, the interior-point method; 1 << 30 the dense path).
+CompensationResult compensate_with(const CompensationJob& job, int structured_from,
+                                   int ipm_from = 0) {
   int& threshold = detail::structured_min_control_points();
-  const int saved = threshold;
+  int& ipm = detail::ipm_min_control_points();
+  const int saved = threshold, saved_ipm = ipm;
   threshold = structured_from;
+  ipm = ipm_from;
   CompensationResult r = compensate(job);
   threshold = saved;
+  ipm = saved_ipm;
   return r;
 }
 
@@ -207,6 +213,10 @@ TEST(StructuredNormal, CompensateEqualsDenseWithBindingLimits) {
   job.limits.command.velocity() = 0.8 * free.velocity;
   job.limits.command.acceleration() = 0.8 * free.acceleration;
   expect_limited_paths_agree(job, "velocity and acceleration");
+  const CompensationResult active = compensate_with(job, 0, 1 << 30);  // dual active set, stage
+  const CompensationResult dense = compensate_with(job, 1 << 30);
+  ASSERT_TRUE(active.succeeded()) << active.solver.message;
+  EXPECT_LE(relative(active.axes[0].control_points, dense.axes[0].control_points), 1e-9);
   job.limits.command.jerk() = 0.7 * free.jerk;
   job.initial_derivatives = 1;
   expect_limited_paths_agree(job, "velocity, acceleration and jerk");
@@ -219,10 +229,14 @@ TEST(StructuredNormal, CancelStopsTheLimitSolve) {
   CompensationJob job = seed_like_job(100001, 100);
   job.limits.command.velocity() = 10;
   bool late = false;
+  int& ipm = detail::ipm_min_control_points();
+  const int saved = ipm;
+  ipm = 0;
   const CompensationResult r = compensate(job, [&](double f) {
     late = late || f > 0.3;  // past the factorization: inside the interior-point iterations
     return !(late && f > 0.35);
   });
+  ipm = saved;
   EXPECT_EQ(r.solver.status, SolverStatus::kCancelled) << r.solver.message;
   EXPECT_TRUE(r.axes.empty());
 }
