@@ -13,7 +13,7 @@
 namespace quell::detail {
 namespace {
 
-constexpr int kIpmMinControlPoints = 1000;  // measured crossover, tests/bench/README.md
+constexpr int kIpmMinControlPoints = 800;  // measured crossover, tests/bench/README.md
 constexpr int kMaxIterations = 80;
 constexpr int kMaxRounds = 4;    // screening rounds (each a full interior-point solve)
 constexpr double kScreen = 0.5;  // rows with |a_i^T p| / L_r above this at the start are kept
