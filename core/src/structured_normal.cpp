@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <map>
 
 namespace quell::detail {
@@ -11,12 +12,17 @@ namespace {
 constexpr int kProgressBlock = 256;  // stages between progress/cancel checks
 
 /// Whether stage rows [a, a + h) and [b, b + h) carry the same basis values in every term, to
-/// the same rounding that gram.cpp's shifted-copy test allows.
+/// rounding. The basis is evaluated at xi = k / E, so shifted copies differ by about
+/// 0.2 eps E / h (measured: 1.7e-14, 2.6e-13, 2.2e-12 at E / h = 500, 5000, 50000); a fixed
+/// 1e-12 (gram.cpp) would give every span of a 10^7-sample job a shape of its own.
 bool same_rows(const std::vector<const BandedMatrix*>& bases, int a, int b, int h) {
+  const double E = bases.front()->rows();
+  const double tolerance =
+      std::max(1e-12, 4 * std::numeric_limits<double>::epsilon() * E / std::max(h, 1));
   for (const BandedMatrix* N : bases)
     for (int k = 0; k < h; ++k)
       for (int i = 0; i < N->width; ++i)
-        if (std::abs(N->values(a + k, i) - N->values(b + k, i)) > 1e-12) return false;
+        if (std::abs(N->values(a + k, i) - N->values(b + k, i)) > tolerance) return false;
   return true;
 }
 
