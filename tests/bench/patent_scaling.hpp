@@ -13,7 +13,7 @@ struct ScalingCase {
   double knot_spacing_samples = 200;
   long window_samples = 0;  ///< 0: full look-ahead
   long commit_samples = 0;
-  double velocity_limit = 0;      ///< command limits, mm/s and mm/s^2; 0: none
+  double velocity_limit = 0;  ///< command limits, mm/s and mm/s^2; 0: none
   double acceleration_limit = 0;
 };
 
