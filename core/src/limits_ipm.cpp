@@ -38,23 +38,27 @@ class Rows {
   }
   int width() const { return w_; }
 
-  /// f(i, row, first): row i of this set (i counts from 0), entries scaled by 1 / L_r.
+  /// f(i, row, first): row i of this set (i counts from 0), entries scaled by 1 / L_r. Kept
+  /// ids ascend, so the limit changes rarely and no id is divided.
   template <class F>
   void each(F&& f) const {
     double row[16];
-    const auto visit = [&](Eigen::Index i, Eigen::Index id) {
-      const std::size_t l = static_cast<std::size_t>(id / E_);
-      const Eigen::Index k = id % E_;
+    Eigen::Index j = 0;
+    for (std::size_t l = 0; l < limits_.size(); ++l) {
       const BandedMatrix& N = *limits_[l].Nr;
       const double inv = 1.0 / limits_[l].value;
-      const double* r = N.values.data() + k * w_;
-      for (int a = 0; a < w_; ++a) row[a] = r[a] * inv;
-      f(i, static_cast<const double*>(row), N.first_col[k]);
-    };
-    if (subset_) {
-      for (std::size_t j = 0; j < ids_.size(); ++j) visit(static_cast<Eigen::Index>(j), ids_[j]);
-    } else {
-      for (Eigen::Index id = 0; id < size(); ++id) visit(id, id);
+      const Eigen::Index base = static_cast<Eigen::Index>(l) * E_, end = base + E_;
+      const auto visit = [&](Eigen::Index i, Eigen::Index k) {
+        const double* r = N.values.data() + k * w_;
+        for (int a = 0; a < w_; ++a) row[a] = r[a] * inv;
+        f(i, static_cast<const double*>(row), N.first_col[k]);
+      };
+      if (!subset_) {
+        for (Eigen::Index k = 0; k < E_; ++k) visit(base + k, k);
+        continue;
+      }
+      for (; j < static_cast<Eigen::Index>(ids_.size()) && ids_[j] < end; ++j)
+        visit(j, ids_[j] - base);
     }
   }
 
