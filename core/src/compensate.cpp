@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <optional>
 
 #include "compare.hpp"
 #include "limits_ipm.hpp"
@@ -104,10 +105,12 @@ int& structured_min_control_points() {
 
 namespace {
 
-/// Full look-ahead without learning (whose update reads H itself) takes the O(n) stage form
-/// from the crossover on; below it the dense Cholesky is faster.
-bool use_structured(const AxisJob& axis, const std::vector<TrackingTerm>& terms) {
-  return !axis.learning && terms.front().basis->cols >= detail::structured_min_control_points() &&
+/// Full look-ahead takes the O(n) stage form from the crossover on; below it the dense
+/// Cholesky is faster. Learning with limits stays dense (its QP reads the regularized H).
+bool use_structured(const AxisJob& axis, const std::vector<TrackingTerm>& terms,
+                    bool with_learning = false) {
+  return (with_learning || !axis.learning) &&
+         terms.front().basis->cols >= detail::structured_min_control_points() &&
          detail::structured_form_applies(terms);
 }
 
@@ -139,6 +142,31 @@ SolverStatus to_solver_status(QpStatus s) {
 /// ||N~ (p - p_k) - L e_k||^2 + lambda s ||p - p_k||^2 (deviation form, p_k' = p_k - u0): the
 /// position target N~ p_k' + L e_k is linear in L, so L is chosen after the projection of e_k
 /// is known, without a second Gramian.
+/// The step's gain L and regularization once ||P e_k||^2 = b_e^T H^-1 b_e (`projected`) is
+/// known; `dof` free coefficients.
+LearningReport learning_report(const LearningStep& step, double projected, double dof) {
+  LearningReport report;
+  report.noise_rms = step.noise_rms;
+  report.error_rms = rms(step.tracking_error);
+  const double samples = static_cast<double>(step.tracking_error.size());
+  report.projected_rms = std::sqrt(projected / samples);
+  if (step.gain) {
+    report.gain = *step.gain;
+  } else {
+    // Positive-part James-Stein shrinkage: noise of RMS sigma puts about dof sigma^2 into
+    // ||P e||^2; a step must carry twice that to be taken, and is shrunk towards 0 as it
+    // nears it, so that a converged series settles instead of walking with the noise.
+    const double noise = 2.0 * dof * step.noise_rms * step.noise_rms;
+    report.gain = projected > 0 ? std::clamp(1.0 - noise / projected, 0.0, 1.0) : 0.0;
+  }
+  report.regularization = step.regularization.value_or(kDefaultLearningRegularization);
+  return report;
+}
+
+/// The normal equations of the axis; with a LearningStep, those of
+/// ||N~ (p - p_k) - L e_k||^2 + lambda s ||p - p_k||^2 (deviation form, p_k' = p_k - u0): the
+/// position target N~ p_k' + L e_k is linear in L, so L is chosen after the projection of e_k
+/// is known, without a second Gramian.
 NormalEquations learning_normal_equations(const LinearSystem& plant, const SampledBasis& basis,
                                           std::vector<TrackingTerm> terms, const AxisJob& axis,
                                           double u0, int fixed_rows, AxisSolve& out) {
@@ -155,28 +183,51 @@ NormalEquations learning_normal_equations(const LinearSystem& plant, const Sampl
     const Eigen::VectorXd scaled = factor.d.cwiseProduct(b_e);
     projected = std::max(0.0, scaled.dot(factor.llt.solve(scaled)));
   }
-  LearningReport report;
-  report.noise_rms = step.noise_rms;
-  report.error_rms = rms(step.tracking_error);
-  const double samples = static_cast<double>(step.tracking_error.size());
-  report.projected_rms = std::sqrt(projected / samples);
-  if (step.gain) {
-    report.gain = *step.gain;
-  } else {
-    // Positive-part James-Stein shrinkage: noise of RMS sigma puts about dof sigma^2 into
-    // ||P e||^2; a step must carry twice that to be taken, and is shrunk towards 0 as it
-    // nears it, so that a converged series settles instead of walking with the noise.
-    const double dof = static_cast<double>(basis.N(0).cols - fixed_rows);
-    const double noise = 2.0 * dof * step.noise_rms * step.noise_rms;
-    report.gain = projected > 0 ? std::clamp(1.0 - noise / projected, 0.0, 1.0) : 0.0;
-  }
-  report.regularization = step.regularization.value_or(kDefaultLearningRegularization);
+  const LearningReport report =
+      learning_report(step, projected, static_cast<double>(basis.N(0).cols - fixed_rows));
   ne.b += report.gain * b_e;
   const double s = ne.H.diagonal().mean();
   ne.H.diagonal().array() += report.regularization * s;
   ne.b += report.regularization * s * pk;
   out.result.learning = report;
   return ne;
+}
+
+/// The same on the stage form: `factor` is built here (of H, then refactored with the
+/// regularization on its diagonal) and b returned; empty when cancelled.
+std::optional<Eigen::VectorXd> structured_normal_equations(
+    const LinearSystem& plant, const SampledBasis& basis, std::vector<TrackingTerm> terms,
+    const AxisJob& axis, double u0, int fixed_rows, const std::function<bool(double)>& progress,
+    std::optional<detail::StructuredNormal>& factor, AxisSolve& out) {
+  Eigen::VectorXd pk;
+  if (axis.learning) {
+    pk = axis.learning->previous_control_points.array() - u0;
+    terms.front().target = simulate(plant, basis.N(0) * pk);
+  }
+  factor.emplace(plant, terms, progress);
+  if (factor->cancelled()) return std::nullopt;
+  Eigen::VectorXd b = normal_right_hand_side(plant, terms);
+  if (!axis.learning) return b;
+  const LearningStep& step = *axis.learning;
+  const Eigen::VectorXd b_e = filtered_transpose_times(plant, basis.N(0), step.tracking_error);
+  const double projected = factor->ok() ? std::max(0.0, b_e.dot(factor->solve(b_e))) : 0.0;
+  const LearningReport report =
+      learning_report(step, projected, static_cast<double>(basis.N(0).cols - fixed_rows));
+  b += report.gain * b_e;
+  // lambda s on the diagonal: p_j's entry in the span block where it is eliminated (the last
+  // for j >= m, the first span's for j < m).
+  const double s = factor->diagonal().mean();
+  const int m = factor->degree(), w = m + 1;
+  const Eigen::Index n = factor->size();
+  Eigen::MatrixXd diagonal = Eigen::MatrixXd::Zero(w * w, n - m);
+  for (Eigen::Index j = 0; j < n; ++j) {
+    const Eigen::Index span = j < m ? 0 : j - m, local = j < m ? j : m;
+    diagonal(local * (w + 1), span) += report.regularization * s;
+  }
+  factor->refactor(diagonal, /*estimate_condition=*/true);
+  b += report.regularization * s * pk;
+  out.result.learning = report;
+  return b;
 }
 
 AxisSolve solve_axis(const CompensationJob& job, const AxisJob& axis, const Spline& spline,
@@ -241,17 +292,18 @@ AxisSolve solve_axis(const CompensationJob& job, const AxisJob& axis, const Spli
     p = wr.p;
   } else if (!job.limits.any()) {
     LeastSquaresSolution sol;
-    if (use_structured(axis, terms)) {
-      const detail::StructuredNormal factor(
-          plant, terms, [&](double f) { return !progress || progress(0.9 * f); });
-      if (factor.cancelled()) {
+    if (use_structured(axis, terms, /*with_learning=*/true)) {
+      std::optional<detail::StructuredNormal> factor;
+      const std::optional<Eigen::VectorXd> b = structured_normal_equations(
+          plant, basis, terms, axis, u0, c,
+          [&](double f) { return !progress || progress(0.9 * f); }, factor, out);
+      if (!b) {
         out.status = SolverStatus::kCancelled;
         out.message = "cancelled";
         return out;
       }
-      if (factor.ok())
-        sol = solve_equality_constrained(factor, normal_right_hand_side(plant, terms), eq);
-      sol.rcond = factor.rcond();
+      if (factor->ok()) sol = solve_equality_constrained(*factor, *b, eq);
+      sol.rcond = factor->rcond();
     } else {
       const NormalEquations ne = learning_normal_equations(plant, basis, terms, axis, u0, c, out);
       sol = solve_equality_constrained(ne, eq);

@@ -90,12 +90,28 @@ void StructuredNormal::scale_from_diagonal() {
   for (Eigen::Index j = 0; j < n_; ++j) d_(j) = diag_(j) > 0 ? 1.0 / std::sqrt(diag_(j)) : 1.0;
 }
 
-bool StructuredNormal::refactor(const Eigen::MatrixXd& stage_terms) {
+bool StructuredNormal::refactor(const Eigen::MatrixXd& stage_terms, bool estimate_condition) {
   terms_ = stage_terms;
   compute_diagonal();
   scale_from_diagonal();
   ok_ = factor({});
+  if (ok_ && estimate_condition) {
+    rcond_ = estimate_rcond();
+    ok_ = std::isfinite(rcond_) && rcond_ >= kMinReciprocalCondition;
+  } else if (!ok_ && estimate_condition) {
+    rcond_ = 0;
+  }
   return ok_;
+}
+
+Eigen::VectorXd StructuredNormal::multiply_with_terms(const Eigen::VectorXd& p) const {
+  Eigen::VectorXd out = multiply(p);
+  const int w = m_ + 1;
+  if (terms_.size() > 0)
+    for (int g = 0; g < G_; ++g)
+      out.segment(g, w).noalias() +=
+          Eigen::Map<const Eigen::MatrixXd>(terms_.col(g).data(), w, w) * p.segment(g, w);
+  return out;
 }
 
 bool StructuredNormal::build_stages(const LinearSystem& plant,
@@ -295,7 +311,7 @@ Eigen::VectorXd StructuredNormal::multiply(const Eigen::VectorXd& p) const {
 
 double StructuredNormal::estimate_rcond() const {
   const auto scaled_h = [&](const Eigen::VectorXd& v) -> Eigen::VectorXd {
-    return d_.cwiseProduct(multiply(d_.cwiseProduct(v)));
+    return d_.cwiseProduct(multiply_with_terms(d_.cwiseProduct(v)));
   };
   const auto scaled_inverse = [&](const Eigen::VectorXd& v) -> Eigen::VectorXd {
     Eigen::VectorXd y = v;

@@ -49,8 +49,10 @@ class StructuredNormal final : public NormalSolver {
 
   /// Factors H + T instead, T block diagonal with stage g's (m + 1) x (m + 1) block on
   /// p_g..p_g+m, stored column-major in column g of `stage_terms` (a barrier Hessian A^T D A
-  /// for limit rows that touch one stage each). Empty: H itself. No condition estimate.
-  bool refactor(const Eigen::MatrixXd& stage_terms);
+  /// for limit rows that touch one stage each, or a regularization). Empty: H itself. With
+  /// `estimate_condition`, rcond() and ok() are those of H + T; otherwise ok() only says
+  /// that the factorization went through (the interior-point steps need no estimate).
+  bool refactor(const Eigen::MatrixXd& stage_terms, bool estimate_condition = false);
 
   Eigen::VectorXd solve(const Eigen::VectorXd& b) const;  ///< (H + T)^-1 b (after ok())
   /// H p, without the stage terms of refactor().
@@ -69,6 +71,7 @@ class StructuredNormal final : public NormalSolver {
   void scale_from_diagonal();
   bool factor(const std::function<bool(double)>& progress);
   double estimate_rcond() const;
+  Eigen::VectorXd multiply_with_terms(const Eigen::VectorXd& p) const;  // (H + T) p
 
   Eigen::Index n_ = 0;  // control points
   int m_ = 0;           // degree: a stage touches m + 1 control points

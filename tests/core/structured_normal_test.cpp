@@ -241,6 +241,35 @@ TEST(StructuredNormal, CancelStopsTheLimitSolve) {
   EXPECT_TRUE(r.axes.empty());
 }
 
+TEST(StructuredNormal, LearningStepEqualsDense) {
+  // A learning step (C2 learn_from) reads H three ways: b_e^T H^-1 b_e for the gain, the mean
+  // of diag H for the regularization scale, and H + lambda s I for the step itself.
+  CompensationJob job = seed_like_job(20001, 100);
+  const CompensationResult first = compensate_with(job, 1 << 30);
+  ASSERT_TRUE(first.succeeded());
+  LearningStep step;
+  step.previous_control_points = first.axes[0].control_points;
+  step.tracking_error.resize(first.axes[0].desired.size());
+  for (Eigen::Index k = 0; k < step.tracking_error.size(); ++k)
+    step.tracking_error(k) =
+        1e-3 * std::sin(1e-3 * static_cast<double>(k)) + 2e-5 * std::cos(0.05 * k);
+  step.noise_rms = 1e-6;
+  for (const std::optional<double> regularization :
+       {std::optional<double>{}, std::optional<double>{1e-3}}) {
+    step.regularization = regularization;
+    job.axes[0].learning = step;
+    const CompensationResult dense = compensate_with(job, 1 << 30);
+    const CompensationResult structured = compensate_with(job, 0);
+    ASSERT_TRUE(dense.succeeded()) << dense.solver.message;
+    ASSERT_TRUE(structured.succeeded()) << structured.solver.message;
+    const LearningReport &a = *dense.axes[0].learning, &b = *structured.axes[0].learning;
+    EXPECT_GT(a.gain, 0.5);  // the step is taken
+    EXPECT_NEAR(b.gain, a.gain, 1e-9 * a.gain);
+    EXPECT_NEAR(b.projected_rms, a.projected_rms, 1e-9 * a.projected_rms);
+    EXPECT_LE(relative(structured.axes[0].control_points, dense.axes[0].control_points), 1e-9);
+  }
+}
+
 TEST(StructuredNormal, RefusesIllConditionedBasisWithTheDenseMessage) {
   // Knots every 6 or 20 samples at 10 kHz: D H D has rcond ~1e-17 (both estimates), below
   // kMinReciprocalCondition; every 40 samples both accept it.
