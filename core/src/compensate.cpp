@@ -84,13 +84,17 @@ int highest_weighted_order(const CompensationJob& job) {
   return order;
 }
 
-/// Basis derivatives the solve reads: the limit and window solvers bound every order, the full
-/// look-ahead least squares only the weighted ones. Each sampled order holds E x (m + 1) values
-/// (4.8 MB at 10^5 samples, first touch is slow), so the others are not sampled.
+/// Basis derivatives the solve reads: the window solver bounds every order, the full
+/// look-ahead least squares and limits only the weighted and limited ones. Each sampled order
+/// holds E x (m + 1) values (4.8 MB at 10^5 samples, first touch is slow; 0.5 GB at 10^7), so
+/// the others are not sampled.
 int sampled_derivatives(const CompensationJob& job) {
-  if (job.lookahead.mode == LookaheadMode::kLimited || job.limits.any())
-    return kMaxTrackedDerivative;
-  return highest_weighted_order(job);
+  if (job.lookahead.mode == LookaheadMode::kLimited) return kMaxTrackedDerivative;
+  int order = highest_weighted_order(job);
+  for (int r = 1; r <= kMaxTrackedDerivative; ++r)
+    if (job.limits.command.by_order[r - 1] || job.limits.output.by_order[r - 1])
+      order = std::max(order, r);
+  return order;
 }
 
 }  // namespace

@@ -142,7 +142,8 @@ void scaling(const std::string& self, long max_samples, long max_limited_samples
       // the basis holds (degree + 1) doubles and one int per sample and sampled order.
       const double mb = 1.0 / (1024.0 * 1024.0);
       const double io = 5.0 * 8.0 * static_cast<double>(samples) * mb;
-      const double basis = (limits ? 4.0 : 1.0) * (6 * 8 + 4) * static_cast<double>(samples) * mb;
+      // N, and N_1, N_2 for the velocity and acceleration limits.
+      const double basis = (limits ? 3.0 : 1.0) * (6 * 8 + 4) * static_cast<double>(samples) * mb;
       const double peak = r.peak_rss_mb - r.base_rss_mb;
       std::printf("| %ld | %s | %d | %d | %.1f | %.0f | %.1f | %.1f | %.1f | %.1f | %.1f |\n",
                   samples, what, r.control_points, r.iterations, r.cpu_ms,
