@@ -68,7 +68,7 @@ LeastSquaresSolution solve_equality_constrained(const NormalSolver& factor,
   // H^-1 v = D Hs^-1 D v.
   auto solve = [&](const Eigen::MatrixXd& v) -> Eigen::MatrixXd {
     Eigen::MatrixXd x = d.asDiagonal() * v;
-    for (Eigen::Index j = 0; j < x.cols(); ++j) factor.solve_scaled_in_place(x.col(j));
+    factor.solve_scaled_columns_in_place(x);
     return d.asDiagonal() * x;
   };
   const Eigen::VectorXd p0 = solve(b);

@@ -55,6 +55,10 @@ class NormalSolver {
   virtual const Eigen::VectorXd& scaling() const = 0;  ///< the diagonal of D
   /// x <- (D H D)^-1 x.
   virtual void solve_scaled_in_place(Eigen::Ref<Eigen::VectorXd> x) const = 0;
+  /// X <- (D H D)^-1 X, column by column unless the factor has a blocked solve.
+  virtual void solve_scaled_columns_in_place(Eigen::MatrixXd& X) const {
+    for (Eigen::Index j = 0; j < X.cols(); ++j) solve_scaled_in_place(X.col(j));
+  }
 };
 
 /// Cholesky factor of the Jacobi-scaled normal matrix D H D, D = diag(H)^-1/2: boundary
@@ -67,6 +71,8 @@ struct ScaledCholesky final : NormalSolver {
   explicit ScaledCholesky(const Eigen::MatrixXd& H);
   const Eigen::VectorXd& scaling() const override { return d; }
   void solve_scaled_in_place(Eigen::Ref<Eigen::VectorXd> x) const override { llt.solveInPlace(x); }
+  /// Eigen's blocked multi-column solve: the rounding of the solves before this interface.
+  void solve_scaled_columns_in_place(Eigen::MatrixXd& X) const override { llt.solveInPlace(X); }
 };
 
 /// Solves the KKT system of Eq. 12 by the range-space method: a Cholesky factor of the
