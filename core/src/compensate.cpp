@@ -3,8 +3,10 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <optional>
 
 #include "compare.hpp"
+#include "limits_ipm.hpp"
 #include "quell/baselines.hpp"
 #include "quell/error.hpp"
 #include "quell/filter.hpp"
@@ -14,11 +16,15 @@
 #include "quell/lookahead.hpp"
 #include "quell/metrics.hpp"
 #include "quell/qp.hpp"
+#include "structured_normal.hpp"
 
 namespace quell {
 namespace {
 
 constexpr int kMaxTrackedDerivative = 3;
+/// From this many control points on, full look-ahead factors H in stage form (O(n)) instead of
+/// densely (O(n^3)): the measured crossover, tests/bench/README.md.
+constexpr int kStructuredMinControlPoints = 250;
 /// lambda of a LearningStep that does not give one: conditioning only.
 constexpr double kDefaultLearningRegularization = 1e-6;
 
@@ -78,14 +84,41 @@ int highest_weighted_order(const CompensationJob& job) {
   return order;
 }
 
-/// Basis derivatives the solve reads: the limit and window solvers bound every order, the full
-/// look-ahead least squares only the weighted ones. Each sampled order holds E x (m + 1) values
-/// (4.8 MB at 10^5 samples, first touch is slow), so the others are not sampled.
+/// Basis derivatives the solve reads: the window solver bounds every order, the full
+/// look-ahead least squares and limits only the weighted and limited ones. Each sampled order
+/// holds E x (m + 1) values (4.8 MB at 10^5 samples, first touch is slow; 0.5 GB at 10^7), so
+/// the others are not sampled.
 int sampled_derivatives(const CompensationJob& job) {
-  if (job.lookahead.mode == LookaheadMode::kLimited || job.limits.any())
-    return kMaxTrackedDerivative;
-  return highest_weighted_order(job);
+  if (job.lookahead.mode == LookaheadMode::kLimited) return kMaxTrackedDerivative;
+  int order = highest_weighted_order(job);
+  for (int r = 1; r <= kMaxTrackedDerivative; ++r)
+    if (job.limits.command.by_order[r - 1] || job.limits.output.by_order[r - 1])
+      order = std::max(order, r);
+  return order;
 }
+
+}  // namespace
+
+namespace detail {
+int& structured_min_control_points() {
+  // Measured crossover (tests/bench/README.md, "Full look-ahead at any length").
+  static int threshold = kStructuredMinControlPoints;
+  return threshold;
+}
+}  // namespace detail
+
+namespace {
+
+/// Full look-ahead takes the O(n) stage form from the crossover on; below it the dense
+/// Cholesky is faster. Learning with limits stays dense (its QP reads the regularized H).
+bool use_structured(const AxisJob& axis, const std::vector<TrackingTerm>& terms,
+                    bool with_learning = false) {
+  return (with_learning || !axis.learning) &&
+         terms.front().basis->cols >= detail::structured_min_control_points() &&
+         detail::structured_form_applies(terms);
+}
+
+constexpr const char* kRankDeficient = "the filtered basis is numerically rank deficient";
 
 struct AxisSolve {
   AxisResult result;
@@ -113,6 +146,31 @@ SolverStatus to_solver_status(QpStatus s) {
 /// ||N~ (p - p_k) - L e_k||^2 + lambda s ||p - p_k||^2 (deviation form, p_k' = p_k - u0): the
 /// position target N~ p_k' + L e_k is linear in L, so L is chosen after the projection of e_k
 /// is known, without a second Gramian.
+/// The step's gain L and regularization once ||P e_k||^2 = b_e^T H^-1 b_e (`projected`) is
+/// known; `dof` free coefficients.
+LearningReport learning_report(const LearningStep& step, double projected, double dof) {
+  LearningReport report;
+  report.noise_rms = step.noise_rms;
+  report.error_rms = rms(step.tracking_error);
+  const double samples = static_cast<double>(step.tracking_error.size());
+  report.projected_rms = std::sqrt(projected / samples);
+  if (step.gain) {
+    report.gain = *step.gain;
+  } else {
+    // Positive-part James-Stein shrinkage: noise of RMS sigma puts about dof sigma^2 into
+    // ||P e||^2; a step must carry twice that to be taken, and is shrunk towards 0 as it
+    // nears it, so that a converged series settles instead of walking with the noise.
+    const double noise = 2.0 * dof * step.noise_rms * step.noise_rms;
+    report.gain = projected > 0 ? std::clamp(1.0 - noise / projected, 0.0, 1.0) : 0.0;
+  }
+  report.regularization = step.regularization.value_or(kDefaultLearningRegularization);
+  return report;
+}
+
+/// The normal equations of the axis; with a LearningStep, those of
+/// ||N~ (p - p_k) - L e_k||^2 + lambda s ||p - p_k||^2 (deviation form, p_k' = p_k - u0): the
+/// position target N~ p_k' + L e_k is linear in L, so L is chosen after the projection of e_k
+/// is known, without a second Gramian.
 NormalEquations learning_normal_equations(const LinearSystem& plant, const SampledBasis& basis,
                                           std::vector<TrackingTerm> terms, const AxisJob& axis,
                                           double u0, int fixed_rows, AxisSolve& out) {
@@ -129,28 +187,51 @@ NormalEquations learning_normal_equations(const LinearSystem& plant, const Sampl
     const Eigen::VectorXd scaled = factor.d.cwiseProduct(b_e);
     projected = std::max(0.0, scaled.dot(factor.llt.solve(scaled)));
   }
-  LearningReport report;
-  report.noise_rms = step.noise_rms;
-  report.error_rms = rms(step.tracking_error);
-  const double samples = static_cast<double>(step.tracking_error.size());
-  report.projected_rms = std::sqrt(projected / samples);
-  if (step.gain) {
-    report.gain = *step.gain;
-  } else {
-    // Positive-part James-Stein shrinkage: noise of RMS sigma puts about dof sigma^2 into
-    // ||P e||^2; a step must carry twice that to be taken, and is shrunk towards 0 as it
-    // nears it, so that a converged series settles instead of walking with the noise.
-    const double dof = static_cast<double>(basis.N(0).cols - fixed_rows);
-    const double noise = 2.0 * dof * step.noise_rms * step.noise_rms;
-    report.gain = projected > 0 ? std::clamp(1.0 - noise / projected, 0.0, 1.0) : 0.0;
-  }
-  report.regularization = step.regularization.value_or(kDefaultLearningRegularization);
+  const LearningReport report =
+      learning_report(step, projected, static_cast<double>(basis.N(0).cols - fixed_rows));
   ne.b += report.gain * b_e;
   const double s = ne.H.diagonal().mean();
   ne.H.diagonal().array() += report.regularization * s;
   ne.b += report.regularization * s * pk;
   out.result.learning = report;
   return ne;
+}
+
+/// The same on the stage form: `factor` is built here (of H, then refactored with the
+/// regularization on its diagonal) and b returned; empty when cancelled.
+std::optional<Eigen::VectorXd> structured_normal_equations(
+    const LinearSystem& plant, const SampledBasis& basis, std::vector<TrackingTerm> terms,
+    const AxisJob& axis, double u0, int fixed_rows, const std::function<bool(double)>& progress,
+    std::optional<detail::StructuredNormal>& factor, AxisSolve& out) {
+  Eigen::VectorXd pk;
+  if (axis.learning) {
+    pk = axis.learning->previous_control_points.array() - u0;
+    terms.front().target = simulate(plant, basis.N(0) * pk);
+  }
+  factor.emplace(plant, terms, progress);
+  if (factor->cancelled()) return std::nullopt;
+  Eigen::VectorXd b = normal_right_hand_side(plant, terms);
+  if (!axis.learning) return b;
+  const LearningStep& step = *axis.learning;
+  const Eigen::VectorXd b_e = filtered_transpose_times(plant, basis.N(0), step.tracking_error);
+  const double projected = factor->ok() ? std::max(0.0, b_e.dot(factor->solve(b_e))) : 0.0;
+  const LearningReport report =
+      learning_report(step, projected, static_cast<double>(basis.N(0).cols - fixed_rows));
+  b += report.gain * b_e;
+  // lambda s on the diagonal: p_j's entry in the span block where it is eliminated (the last
+  // for j >= m, the first span's for j < m).
+  const double s = factor->diagonal().mean();
+  const int m = factor->degree(), w = m + 1;
+  const Eigen::Index n = factor->size();
+  Eigen::MatrixXd diagonal = Eigen::MatrixXd::Zero(w * w, n - m);
+  for (Eigen::Index j = 0; j < n; ++j) {
+    const Eigen::Index span = j < m ? 0 : j - m, local = j < m ? j : m;
+    diagonal(local * (w + 1), span) += report.regularization * s;
+  }
+  factor->refactor(diagonal, /*estimate_condition=*/true);
+  b += report.regularization * s * pk;
+  out.result.learning = report;
+  return b;
 }
 
 AxisSolve solve_axis(const CompensationJob& job, const AxisJob& axis, const Spline& spline,
@@ -168,7 +249,8 @@ AxisSolve solve_axis(const CompensationJob& job, const AxisJob& axis, const Spli
   const double u0 = r.desired(0);
   std::vector<TrackingTerm> terms;
   terms.push_back({&basis.N(0), r.desired.array() - u0, 1.0});
-  Eigen::VectorXd derivative = r.desired;
+  Eigen::VectorXd derivative;  // copied only when weighted: E doubles of fresh memory
+  if (highest_weighted_order(job) > 0) derivative = r.desired;
   for (int order = 1; order <= highest_weighted_order(job); ++order) {
     derivative = gradient(derivative, ts);
     if (job.tracking_weights[order - 1] > 0)
@@ -213,11 +295,26 @@ AxisSolve solve_axis(const CompensationJob& job, const AxisJob& axis, const Spli
     }
     p = wr.p;
   } else if (!job.limits.any()) {
-    const NormalEquations ne = learning_normal_equations(plant, basis, terms, axis, u0, c, out);
-    const LeastSquaresSolution sol = solve_equality_constrained(ne, eq);
+    LeastSquaresSolution sol;
+    if (use_structured(axis, terms, /*with_learning=*/true)) {
+      std::optional<detail::StructuredNormal> factor;
+      const std::optional<Eigen::VectorXd> b = structured_normal_equations(
+          plant, basis, terms, axis, u0, c,
+          [&](double f) { return !progress || progress(0.9 * f); }, factor, out);
+      if (!b) {
+        out.status = SolverStatus::kCancelled;
+        out.message = "cancelled";
+        return out;
+      }
+      if (factor->ok()) sol = solve_equality_constrained(*factor, *b, eq);
+      sol.rcond = factor->rcond();
+    } else {
+      const NormalEquations ne = learning_normal_equations(plant, basis, terms, axis, u0, c, out);
+      sol = solve_equality_constrained(ne, eq);
+    }
     out.rcond = sol.rcond;
     if (!sol.ok) {
-      out.message = "the filtered basis is numerically rank deficient (reciprocal condition " +
+      out.message = std::string(kRankDeficient) + " (reciprocal condition " +
                     std::to_string(sol.rcond) +
                     "); use fewer control points or a wider knot spacing";
       return out;
@@ -241,9 +338,56 @@ AxisSolve solve_axis(const CompensationJob& job, const AxisJob& axis, const Spli
         return out;
       }
     }
-    const NormalEquations ne = learning_normal_equations(plant, basis, terms, axis, u0, c, out);
     KinematicLimitConstraints limits(basis, plant, job.limits, ts);
-    const QpResult qp = solve_qp(ne, eq, limits);
+    QpResult qp;
+    if (use_structured(axis, terms)) {
+      detail::StructuredNormal factor(plant, terms,
+                                      [&](double f) { return !progress || progress(0.3 * f); });
+      if (factor.cancelled()) {
+        out.status = SolverStatus::kCancelled;
+        out.message = "cancelled";
+        return out;
+      }
+      out.rcond = factor.rcond();
+      if (factor.ok()) {
+        const Eigen::VectorXd b = normal_right_hand_side(plant, terms);
+        bool solved = false;
+        if (!job.limits.output.any() && factor.size() >= detail::ipm_min_control_points()) {
+          // Command limits touch one knot span per row: the interior-point method keeps the
+          // stage form (O(n) per step); the dual active set needs O(n q) per active row.
+          std::vector<detail::BandLimit> rows;
+          for (int order = 1; order <= kMaxTrackedDerivative; ++order)
+            if (const auto& limit = job.limits.command.by_order[order - 1])
+              rows.push_back({&basis.N(order), *limit});
+          const detail::IpmResult ipm = detail::solve_band_limits_ipm(
+              factor, b, eq, rows, [&](double f) { return !progress || progress(0.3 + 0.6 * f); });
+          if (ipm.cancelled) {
+            out.status = SolverStatus::kCancelled;
+            out.message = "cancelled";
+            return out;
+          }
+          if (ipm.converged && limits.worst_ratio(ipm.p) <= 1 + 1e-9) {
+            qp.status = QpStatus::kOptimal;
+            qp.p = ipm.p;
+            qp.iterations = ipm.iterations;
+            solved = true;
+          } else {
+            factor.refactor({});  // back to H for the active-set method and its messages
+          }
+        }
+        // The active set grows with the trajectory (every binding stretch adds rows): a cap
+        // that suits 10^4 samples would stop a long job that is converging.
+        if (!solved)
+          qp = solve_qp(factor, b, eq, limits,
+                        {.max_iterations = std::max(QpSettings{}.max_iterations,
+                                                    4 * static_cast<int>(factor.size()))});
+      } else {
+        qp.message = kRankDeficient;
+      }
+    } else {
+      const NormalEquations ne = learning_normal_equations(plant, basis, terms, axis, u0, c, out);
+      qp = solve_qp(ne, eq, limits);
+    }
     out.iterations = qp.iterations;
     out.status = to_solver_status(qp.status);
     if (qp.status != QpStatus::kOptimal) {
