@@ -12,7 +12,9 @@ info:
     one field. Codes: invalid_json, invalid_field, unknown_plant, too_many_samples,
     invalid_query, not_applicable (400); unauthorized (401); not_found (404);
     method_not_allowed (405, with Allow); no_result, not_succeeded (409);
-    too_large (413); header_too_large (431); unsupported_media_type (415);
+    too_large (413: the body), job_too_large (413: the job's estimated memory exceeds
+    `--max-job-bytes`; the field is what drives it: axes[0].desired, settle_s or
+    spline.control_points); header_too_large (431); unsupported_media_type (415);
     queue_full, shutting_down (503, with Retry-After); result_damaged (500: a stored result
     failed its checksum; not served, run again on the next start); storage_error (507: the data directory
     took no write, disk full or not writable; nothing was stored); internal (500, details only

@@ -601,6 +601,34 @@ void validate(const CompensationJob& job) {
   }
 }
 
+MemoryEstimate estimate_memory(const CompensationJob& job) {
+  // Per sample and axis, from quell_bench_full_lookahead at 10^6 samples (tests/bench/README.md:
+  // 127 MB unconstrained, 239 MB with v/a limits, of which the sampled basis is 52 B per order)
+  // plus the result as JSON (four series of 16 B parsed and ~24 B printed each).
+  constexpr double kSolveBytesPerSample = 80;
+  constexpr double kResultBytesPerSample = 160;
+  const Spline spline = spline_for_horizon(job);
+  const double samples = static_cast<double>(total_samples(job));
+  const double axes = static_cast<double>(job.axes.size());
+  const double basis = (sampled_derivatives(job) + 1) * samples * ((spline.degree + 1) * 8.0 + 4);
+  const double per_axis = samples * (kSolveBytesPerSample + kResultBytesPerSample);
+  // Dense normal equations below the stage-form crossover (and for learning steps): H, its
+  // factor and a copy; the stage form is O(n) and counted in the per-sample figure.
+  const double n = spline.control_points();
+  const bool dense = n < detail::structured_min_control_points() ||
+                     std::any_of(job.axes.begin(), job.axes.end(),
+                                 [](const AxisJob& axis) { return axis.learning.has_value(); });
+  const double normal = dense ? 3 * 8 * n * n : 0;
+  // Every axis has as many samples: the field is what makes them many.
+  MemoryEstimate estimate{basis + axes * per_axis + normal, "axes[0].desired"};
+  if (normal > basis + axes * per_axis) {
+    estimate.field = "spline.control_points";
+  } else if (settle_samples(job) > job.axes.front().desired.size()) {
+    estimate.field = "settle_s";
+  }
+  return estimate;
+}
+
 CompensationResult compensate(const CompensationJob& job, const ProgressCallback& progress) {
   validate(job);
   const auto t0 = std::chrono::steady_clock::now();

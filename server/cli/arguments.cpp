@@ -114,6 +114,8 @@ Commands:
       --grace-seconds S           How long SIGTERM waits for running jobs (default 30).
       --max-body-bytes N          Largest request body (default 67108864).
       --max-samples N             Largest desired series per axis of a REST job (default 2000000).
+      --max-job-bytes B           Largest estimated memory of one job (default: physical memory
+                                  / (workers + 1)); larger jobs get 413 with the field.
       --retention-max-jobs N      Keep at most N finished jobs (the oldest are deleted; default:
       --retention-max-bytes B     all), at most B bytes of their stored records and results,
       --retention-max-age S       and none finished more than S seconds ago.
@@ -130,7 +132,8 @@ Commands:
       --config FILE               JSON file with the same settings (keys: listen, data, workers,
                                   queue_capacity, token_file, allow_remote_without_token,
                                   web_root, grace_seconds, max_body_bytes, max_samples,
-                                  retention_max_jobs, retention_max_bytes, retention_max_age,
+                                  max_job_bytes, retention_max_jobs, retention_max_bytes,
+                                  retention_max_age,
                                   io_threads, handler_threads, preload_seed, seed_plants,
                                   seed_job, no_fsync, dds_domain, dds_qos, dds_profile,
                                   dds_stream_timeout); command-line options win.

@@ -1,5 +1,8 @@
 #include "serve_command.hpp"
 
+#include <unistd.h>
+
+#include <algorithm>
 #include <cstdlib>
 #include <fstream>
 #include <map>
@@ -104,6 +107,13 @@ int run_serve(std::span<const std::string> args, std::ostream& out, std::ostream
   config.fsync = !options.no_fsync;
   config.limits.max_body_bytes = options.max_body_bytes;
   config.limits.max_samples_per_axis = options.max_samples;
+  // Every worker may hold a job at its peak; one share is left for everything else.
+  const auto physical = static_cast<std::uint64_t>(sysconf(_SC_PHYS_PAGES)) *
+                        static_cast<std::uint64_t>(sysconf(_SC_PAGE_SIZE));
+  config.limits.max_job_bytes =
+      options.max_job_bytes > 0
+          ? options.max_job_bytes
+          : physical / static_cast<std::uint64_t>(std::max(1, options.workers) + 1);
   config.retention = {.max_jobs = options.retention_max_jobs,
                       .max_bytes = options.retention_max_bytes,
                       .max_age = std::chrono::milliseconds(

@@ -100,6 +100,10 @@ const std::map<std::string, Setter>& setters() {
        [](ServeOptions& o, const std::string& n, const std::string& v) {
          o.max_samples = static_cast<std::size_t>(parse_integer(n, v, 1, 10'000'000));
        }},
+      {"max_job_bytes",
+       [](ServeOptions& o, const std::string& n, const std::string& v) {
+         o.max_job_bytes = static_cast<std::uint64_t>(parse_integer(n, v, 1 << 20, 1LL << 50));
+       }},
       {"retention_max_jobs",
        [](ServeOptions& o, const std::string& n, const std::string& v) {
          o.retention_max_jobs = static_cast<std::size_t>(parse_integer(n, v, 0, 100'000'000));

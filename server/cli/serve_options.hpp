@@ -22,6 +22,8 @@ struct ServeOptions {
   double grace_seconds = 30;       ///< SIGTERM waits this long for running jobs, s
   std::size_t max_body_bytes = 64u << 20;
   std::size_t max_samples = 2'000'000;  ///< per axis of a REST job
+  /// Estimated memory of one job (core estimate_memory); 0: physical memory / (workers + 1).
+  std::uint64_t max_job_bytes = 0;
   /// Retention of finished jobs (0: no limit): the oldest are deleted beyond any of these.
   std::size_t retention_max_jobs = 0;
   std::uint64_t retention_max_bytes = 0;

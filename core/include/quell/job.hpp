@@ -141,4 +141,14 @@ CompensationResult compensate(const CompensationJob& job, const ProgressCallback
 /// Validation alone, used by front ends to refuse a job before queueing it.
 void validate(const CompensationJob& job);
 
+/// What compensate(job) and a result of it will hold in memory, estimated from the expanded
+/// job (samples with the settle hold, axes, the basis orders sampled, the normal equations'
+/// form) before it runs, so that a front end can refuse it with the field that drives it.
+struct MemoryEstimate {
+  double bytes = 0;   ///< peak, solve and its result (the C3 JSON included)
+  std::string field;  ///< "axes[i].desired", "settle_s" or "spline.control_points"
+};
+/// The job must be valid (validate()).
+MemoryEstimate estimate_memory(const CompensationJob& job);
+
 }  // namespace quell

@@ -108,6 +108,17 @@ HttpResponse queue_job(const Context& context, const json& body, QueuedJobExtras
                                 std::to_string(max_samples) + " per axis");
     }
   }
+  // Memory, estimated from the expanded job before it is queued (the probe's full look-ahead
+  // jobs met the OOM killer; two workers each hold one at its peak).
+  if (const MemoryEstimate need = estimate_memory(job);
+      need.bytes > static_cast<double>(context.config.limits.max_job_bytes)) {
+    const auto megabytes = [](double bytes) { return std::to_string(std::llround(bytes / 1e6)); };
+    return error_response(413, "job_too_large", need.field,
+                          "this job needs about " + megabytes(need.bytes) +
+                              " MB to solve and store; this service accepts at most " +
+                              megabytes(static_cast<double>(context.config.limits.max_job_bytes)) +
+                              " MB per job");
+  }
   json record_extra = json::object();
   if (extras.learning.is_array()) {
     try {

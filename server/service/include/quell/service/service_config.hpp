@@ -14,6 +14,7 @@ namespace quell::service {
 struct ServiceLimits {
   std::size_t max_body_bytes = 64u << 20;        ///< request body, bytes (413 above)
   std::size_t max_samples_per_axis = 2'000'000;  ///< desired samples per axis of a REST job
+  std::uint64_t max_job_bytes = 8ULL << 30;      ///< core estimate_memory of one job (413 above)
   std::size_t default_plot_points = 2000;        ///< plot max_points when not given
   std::size_t max_plot_points = 200'000;         ///< largest plot max_points accepted
   std::size_t default_frequency_points = 400;    ///< frequency_response points when not given
