@@ -1,5 +1,6 @@
 #include "quell/dds/front.hpp"
 
+#include <chrono>
 #include <functional>
 #include <memory>
 #include <mutex>
@@ -25,6 +26,10 @@ namespace fdds = eprosima::fastdds::dds;
 namespace rtps = eprosima::fastrtps::rtps;
 
 namespace {
+
+// At shutdown: how long the last answers may take to be written, then to be acknowledged.
+constexpr std::chrono::milliseconds kShutdownAnswers{3'000};
+constexpr std::chrono::milliseconds kShutdownAcknowledgement{1'000};
 
 // The next valid sample the reader holds, if any.
 template <typename T>
@@ -217,6 +222,15 @@ void DdsFront::Impl::stop() {
   for (Listener* listener :
        {&request_listener, &plant_listener, &trajectory_listener, &measurement_listener})
     listener->close();
+  // Controllers are told before the participant goes: each open stream gets "closed"
+  // ("shutdown"), each unfinished request "interrupted"; then a bounded wait for their
+  // acknowledgement (a deleted writer's unacknowledged samples are lost).
+  streams.close_all("shutdown", kShutdownAnswers);
+  requests.interrupt_pending(kShutdownAnswers);
+  const bool acknowledged = commands.wait_acknowledged(kShutdownAcknowledgement) &&
+                            results.wait_acknowledged(kShutdownAcknowledgement);
+  service::log_line(acknowledged ? "info" : "warning",
+                    {{"event", "dds_stopping"}, {"acknowledged", acknowledged}});
   requests.stop();
   streams.stop();
 }

@@ -39,6 +39,15 @@ class ReplyWriter {
     }
   }
 
+  /// Waits up to `timeout` until every matched reader has acknowledged every sample written
+  /// (before the participant is deleted, so that the last answers are not lost with it).
+  bool wait_acknowledged(std::chrono::milliseconds timeout) {
+    const auto ms = timeout.count();
+    return writer_->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(
+               static_cast<int32_t>(ms / 1000), static_cast<uint32_t>((ms % 1000) * 1'000'000))) ==
+           ReturnCode_t::RETCODE_OK;
+  }
+
   /// Whether publish(..., wait = true, ...) to `to` would not wait.
   bool matched(const eprosima::fastrtps::rtps::GuidPrefix_t& to) {
     return gave_up_on(to) || matches_.wait_for(to, std::chrono::milliseconds(0));

@@ -1,6 +1,8 @@
 #include "request_handler.hpp"
 
+#include <condition_variable>
 #include <memory>
+#include <mutex>
 
 #include "quell/dds/convert.hpp"
 #include "quell/error.hpp"
@@ -18,6 +20,53 @@ void RequestHandler::on_request(CompensationRequest request, const rtps::GuidPre
 
 void RequestHandler::on_job_finished(const std::string& job_id) {
   thread_.post([this, job_id] { answer(job_id); });
+}
+
+void RequestHandler::interrupt_pending(std::chrono::milliseconds timeout) {
+  struct Done {
+    std::mutex mutex;
+    std::condition_variable changed;
+    bool done = false;
+  };
+  const auto done = std::make_shared<Done>();
+  // On the handler's thread, behind the results of jobs that finished during the drain.
+  thread_.post([this, done] {
+    interrupt();
+    {
+      const std::lock_guard lock(done->mutex);
+      done->done = true;
+    }
+    done->changed.notify_all();
+  });
+  std::unique_lock lock(done->mutex);
+  if (!done->changed.wait_for(lock, timeout, [&] { return done->done; })) {
+    service::log_line("warning", {{"event", "dds_interrupt_incomplete"}});
+  }
+}
+
+void RequestHandler::interrupt() {
+  std::map<std::string, Pending> pending;
+  {
+    const std::lock_guard lock(mutex_);
+    pending.swap(pending_);
+  }
+  for (const auto& [job_id, request] : pending) {
+    // The job stays in the store (queued, or running past the drain's grace) and runs again
+    // on the next start; the mapping to this request does not survive the restart.
+    CompensationResult result;
+    result.request_id(request.request_id);
+    result.job_id(job_id);
+    result.status("interrupted");
+    result.error_code("shutdown");
+    result.error_message("the service stopped before job " + job_id +
+                         " finished; the job is kept and runs again when the service starts, "
+                         "its result then at GET /api/v1/jobs/" +
+                         job_id + "/result (not published on DDS)");
+    publish(result, request.requester);
+    service::log_line(
+        "info",
+        {{"event", "dds_request_interrupted"}, {"request", request.request_id}, {"job", job_id}});
+  }
 }
 
 void RequestHandler::submit(CompensationRequest request, const rtps::GuidPrefix_t& requester) {

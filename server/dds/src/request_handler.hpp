@@ -2,6 +2,7 @@
 // POST /api/v1/jobs), and its CompensationResult is published when the job finishes.
 #pragma once
 
+#include <chrono>
 #include <map>
 #include <mutex>
 #include <string>
@@ -26,6 +27,11 @@ class RequestHandler {
                   const eprosima::fastrtps::rtps::GuidPrefix_t& requester);
   void on_job_finished(const std::string& job_id);
 
+  /// The service stops: every request whose job has not finished is answered with status
+  /// "interrupted" (error_code "shutdown"), after the answers already queued; waits up to
+  /// `timeout` for that. Later job notices are not answered.
+  void interrupt_pending(std::chrono::milliseconds timeout);
+
   /// Runs nothing more (later calls are ignored) and joins the thread.
   void stop() { thread_.stop(); }
 
@@ -37,6 +43,7 @@ class RequestHandler {
 
   void submit(CompensationRequest request, const eprosima::fastrtps::rtps::GuidPrefix_t& requester);
   void answer(const std::string& job_id);
+  void interrupt();
   void publish(CompensationResult& result, const eprosima::fastrtps::rtps::GuidPrefix_t& to);
 
   service::Service& service_;

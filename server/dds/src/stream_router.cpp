@@ -24,10 +24,17 @@ StreamRouter::StreamRouter(service::Service& service, ReplyWriter& commands,
   sweeper_ = std::thread([this] { sweep(); });
 }
 
-void StreamRouter::stop() {
-  stopping_ = true;
+void StreamRouter::stop_sweeper() {
+  {
+    const std::lock_guard lock(sweep_mutex_);
+    stopping_ = true;
+  }
   sweep_wake_.notify_all();
   if (sweeper_.joinable()) sweeper_.join();
+}
+
+void StreamRouter::stop() {
+  stop_sweeper();
   pool_.stop();
   waiter_.stop();
   fits_.stop();
@@ -153,7 +160,42 @@ void StreamRouter::refuse(const TrajectorySegment& segment, const rtps::GUID_t& 
   commands_.publish(reply, writer.guidPrefix, true, "stream", reply.stream_id());
 }
 
-void StreamRouter::close(const std::string& id, const std::string& why) {
+void StreamRouter::close_all(const std::string& why, std::chrono::milliseconds timeout) {
+  stop_sweeper();  // a timeout must not race the shutdown's own "closed"
+  std::vector<std::string> ids;
+  {
+    const std::lock_guard lock(mutex_);
+    for (const auto& [id, stream] : streams_) ids.push_back(id);
+  }
+  if (ids.empty()) return;
+  struct Countdown {
+    std::mutex mutex;
+    std::condition_variable zero;
+    std::size_t left;
+  };
+  const auto countdown = std::make_shared<Countdown>();
+  countdown->left = ids.size();
+  for (const std::string& id : ids) {
+    close(id, why, [countdown] {
+      {
+        const std::lock_guard lock(countdown->mutex);
+        --countdown->left;
+      }
+      countdown->zero.notify_all();
+    });
+  }
+  std::unique_lock lock(countdown->mutex);
+  // Bounded: a stream whose first reply still waits for its reader (match_wait) holds its
+  // strand until then.
+  if (!countdown->zero.wait_for(lock, timeout, [&] { return countdown->left == 0; })) {
+    service::log_line(
+        "warning",
+        {{"event", "dds_close_incomplete"}, {"reason", why}, {"streams", countdown->left}});
+  }
+}
+
+void StreamRouter::close(const std::string& id, const std::string& why,
+                         std::function<void()> done) {
   Stream stream;
   {
     const std::lock_guard lock(mutex_);
@@ -163,10 +205,14 @@ void StreamRouter::close(const std::string& id, const std::string& why) {
     streams_.erase(found);
   }
   // On the stream's strand, after the segments already queued for it.
-  pool_.post(stream.strand, [this, stream, id, why] {
+  pool_.post(stream.strand, [this, stream, id, why, done = std::move(done)] {
     CommandSegment reply = stream.session->close(why);
     commands_.publish(reply, stream.writer.guidPrefix, false, "stream", id);
-    service::log_line("info", {{"event", "stream_closed"}, {"stream", id}, {"reason", why}});
+    service::log_line("info", {{"event", "stream_closed"},
+                               {"stream", id},
+                               {"reason", why},
+                               {"samples", reply.first_sample()}});
+    if (done) done();
   });
 }
 

@@ -8,6 +8,7 @@
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
+#include <functional>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -52,6 +53,10 @@ class StreamRouter {
   /// That writer is gone: its streams are closed.
   void on_writer_gone(const eprosima::fastrtps::rtps::GUID_t& writer);
 
+  /// The service stops: every open stream gets "closed" with `why` (after the segments already
+  /// queued for it), waiting up to `timeout` for those answers to be written. No timeout
+  /// closes a stream after this.
+  void close_all(const std::string& why, std::chrono::milliseconds timeout);
   /// Runs nothing more and joins the threads.
   void stop();
   std::size_t open_streams() const;
@@ -75,7 +80,9 @@ class StreamRouter {
                const std::shared_ptr<StrandPool::Strand>& strand, const CommandSegment& reply);
   void refuse(const TrajectorySegment& segment, const eprosima::fastrtps::rtps::GUID_t& writer,
               Clock::time_point arrived);
-  void close(const std::string& id, const std::string& why);
+  /// `done` (if any) runs once the "closed" answer is written.
+  void close(const std::string& id, const std::string& why, std::function<void()> done = {});
+  void stop_sweeper();
   void sweep();
 
   service::Service& service_;
