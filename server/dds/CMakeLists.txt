@@ -9,13 +9,15 @@ set(idl ${PROJECT_SOURCE_DIR}/proto/quell.idl)
 set(generated_dir ${CMAKE_CURRENT_BINARY_DIR}/generated)
 set(generated
   ${generated_dir}/quell.h ${generated_dir}/quell.cxx
-  ${generated_dir}/quellPubSubTypes.h ${generated_dir}/quellPubSubTypes.cxx)
-# -cs: case-sensitive identifiers; -t keeps fastddsgen's temporary file in the build tree
+  ${generated_dir}/quellPubSubTypes.h ${generated_dir}/quellPubSubTypes.cxx
+  ${generated_dir}/quellTypeObject.h ${generated_dir}/quellTypeObject.cxx)
+# -cs: case-sensitive identifiers; -typeobject: the type objects Fast DDS's SQL content filter
+# needs (registered, not announced in discovery: see participant.cpp); -t keeps fastddsgen's temporary file in the build tree
 # (in /tmp, parallel builds collide).
 add_custom_command(
   OUTPUT ${generated}
   COMMAND ${CMAKE_COMMAND} -E make_directory ${generated_dir}/tmp
-  COMMAND ${QUELL_FASTDDSGEN} -cs -replace -d ${generated_dir} -t ${generated_dir}/tmp ${idl}
+  COMMAND ${QUELL_FASTDDSGEN} -cs -typeobject -replace -d ${generated_dir} -t ${generated_dir}/tmp ${idl}
   DEPENDS ${idl}
   COMMENT "fastddsgen proto/quell.idl"
   VERBATIM)

@@ -1,5 +1,6 @@
 #include "quell/dds/controller.hpp"
 
+#include <atomic>
 #include <condition_variable>
 #include <deque>
 #include <map>
@@ -25,10 +26,14 @@ class Inbound : public fdds::DataReaderListener {
     T sample;
     fdds::SampleInfo info;
     while (reader->take_next_sample(&sample, &info) == ReturnCode_t::RETCODE_OK) {
-      if (info.valid_data) deliver_(std::move(sample));
+      if (info.valid_data) {
+        ++taken_;
+        deliver_(std::move(sample));
+      }
       sample = T();
     }
   }
+  std::uint64_t taken() const { return taken_; }
   void on_subscription_matched(fdds::DataReader*,
                                const fdds::SubscriptionMatchedStatus& info) override {
     {
@@ -44,6 +49,7 @@ class Inbound : public fdds::DataReaderListener {
 
  private:
   std::function<void(T)> deliver_;
+  std::atomic<std::uint64_t> taken_{0};
   std::mutex mutex_;
   std::condition_variable changed_;
   int matched_ = 0;
@@ -89,13 +95,23 @@ struct Controller::Impl {
   }};
   MatchTracker plant_matches, request_matches, segment_matches, measurement_matches;
 
-  explicit Impl(const DdsConfig& config) : participant(config) {
-    participant.reader(Topic::kResults, &result_listener);
-    participant.reader(Topic::kCommands, &command_listener);
+  Impl(const DdsConfig& config, ControllerOptions options) : participant(config) {
+    requester = guid_prefix_hex(participant.guid_prefix());
+    // One fixed filter for all of this controller's requests and streams: nothing to update
+    // (and race) as streams open.
+    const auto answers = [&](Topic topic, fdds::DataReaderListener* listener) {
+      if (options.content_filter) {
+        participant.filtered_reader(topic, listener, "requester = %0", {"'" + requester + "'"});
+      } else {
+        participant.reader(topic, listener);
+      }
+    };
+    answers(Topic::kResults, &result_listener);
+    answers(Topic::kCommands, &command_listener);
     plant_writer = participant.writer(Topic::kPlants, &plant_matches);
     request_writer = participant.writer(Topic::kRequests, &request_matches);
     segment_writer = participant.writer(Topic::kTrajectory, &segment_matches);
-    participant.reader(Topic::kMeasurementStatus, &status_listener);
+    answers(Topic::kMeasurementStatus, &status_listener);
     measurement_writer = participant.writer(Topic::kMeasurements, &measurement_matches);
   }
 
@@ -104,10 +120,22 @@ struct Controller::Impl {
   fdds::DataWriter* request_writer = nullptr;
   fdds::DataWriter* segment_writer = nullptr;
   fdds::DataWriter* measurement_writer = nullptr;
+  std::string requester;
 };
 
-Controller::Controller(const DdsConfig& config) : impl_(std::make_unique<Impl>(config)) {}
+Controller::Controller(const DdsConfig& config, ControllerOptions options)
+    : impl_(std::make_unique<Impl>(config, options)) {}
 Controller::~Controller() = default;
+
+std::string Controller::requester_id() const {
+  return impl_->requester;
+}
+
+Controller::Deliveries Controller::deliveries() const {
+  return {.results = impl_->result_listener.taken(),
+          .commands = impl_->command_listener.taken(),
+          .measurement_statuses = impl_->status_listener.taken()};
+}
 
 bool Controller::wait_for_service(std::chrono::milliseconds timeout) {
   const auto deadline = std::chrono::steady_clock::now() + timeout;

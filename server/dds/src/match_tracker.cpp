@@ -33,6 +33,17 @@ bool MatchTracker::wait_for_count(int count, std::chrono::milliseconds timeout) 
   return changed_.wait_for(lock, timeout, [&] { return total_ >= count; });
 }
 
+std::string guid_prefix_hex(const rtps::GuidPrefix_t& prefix) {
+  static constexpr char kDigits[] = "0123456789abcdef";
+  std::string hex;
+  hex.reserve(2 * rtps::GuidPrefix_t::size);
+  for (const rtps::octet byte : prefix.value) {
+    hex.push_back(kDigits[byte >> 4]);
+    hex.push_back(kDigits[byte & 0xF]);
+  }
+  return hex;
+}
+
 rtps::GuidPrefix_t writer_participant(const rtps::InstanceHandle_t& publication_handle) {
   return rtps::iHandle2GUID(publication_handle).guidPrefix;
 }

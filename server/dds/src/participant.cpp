@@ -2,16 +2,20 @@
 
 #include <algorithm>
 #include <array>
+#include <mutex>
 #include <stdexcept>
 
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
 #include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/topic/ContentFilteredTopic.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
 
+#include "quell/service/log.hpp"
 #include "quellPubSubTypes.h"
+#include "quellTypeObject.h"
 
 #ifndef QUELL_SOURCE_DIR
 #define QUELL_SOURCE_DIR ""
@@ -58,7 +62,22 @@ constexpr std::array kTopics{Topic::kPlants,           Topic::kRequests, Topic::
                              Topic::kTrajectory,       Topic::kCommands, Topic::kMeasurements,
                              Topic::kMeasurementStatus};
 
+fdds::TypeSupport make_type(Topic topic);
+
+// The types' objects are registered (Fast DDS's SQL content filter reads field names from
+// them, on the filtering reader's side and the writer's) but not announced: discovery then
+// matches by type name as before, also with clients whose generated code has no type objects
+// or older ones.
 fdds::TypeSupport type_of(Topic topic) {
+  static std::once_flag registered;
+  std::call_once(registered, [] { registerquellTypes(); });
+  fdds::TypeSupport type = make_type(topic);
+  type->auto_fill_type_object(false);
+  type->auto_fill_type_information(false);
+  return type;
+}
+
+fdds::TypeSupport make_type(Topic topic) {
   switch (topic) {
     case Topic::kPlants:
       return fdds::TypeSupport(new quell::dds::PlantModelPubSubType());
@@ -89,6 +108,7 @@ struct Participant::Impl {
   fdds::Publisher* publisher = nullptr;
   fdds::Subscriber* subscriber = nullptr;
   std::array<fdds::Topic*, kTopics.size()> topics{};
+  std::array<fdds::ContentFilteredTopic*, kTopics.size()> filtered{};  ///< one per topic at most
 };
 
 Participant::Participant(const DdsConfig& config) : impl_(std::make_unique<Impl>()) {
@@ -129,8 +149,11 @@ Participant::Participant(const DdsConfig& config) : impl_(std::make_unique<Impl>
 
 Participant::~Participant() {
   // Entities first (their listeners stop being called), then the participant.
-  impl_->participant->delete_contained_entities();
-  fdds::DomainParticipantFactory::get_instance()->delete_participant(impl_->participant);
+  const bool entities = impl_->participant->delete_contained_entities() == ReturnCode_t::RETCODE_OK;
+  const bool deleted = fdds::DomainParticipantFactory::get_instance()->delete_participant(
+                           impl_->participant) == ReturnCode_t::RETCODE_OK;
+  // Not deleted: its /dev/shm files stay behind (see proto/README.md).
+  if (!entities || !deleted) service::log_line("error", {{"event", "dds_participant_not_deleted"}});
 }
 
 fdds::DataWriter* Participant::writer(Topic topic, fdds::DataWriterListener* listener) {
@@ -151,6 +174,32 @@ fdds::DataReader* Participant::reader(Topic topic, fdds::DataReaderListener* lis
     throw std::runtime_error(std::string("cannot create a DDS reader on ") + topic_name(topic));
   }
   return reader;
+}
+
+fdds::DataReader* Participant::filtered_reader(Topic topic, fdds::DataReaderListener* listener,
+                                               const std::string& expression,
+                                               const std::vector<std::string>& parameters) {
+  const std::size_t index = static_cast<std::size_t>(topic);
+  if (impl_->filtered[index]) {
+    throw std::logic_error(std::string("a second filtered reader on ") + topic_name(topic));
+  }
+  const std::string name = std::string(topic_name(topic)) + "/filtered";
+  impl_->filtered[index] = impl_->participant->create_contentfilteredtopic(
+      name, impl_->topics[index], expression, parameters);
+  if (!impl_->filtered[index]) {
+    throw std::runtime_error("cannot create the content filter '" + expression + "' on " +
+                             topic_name(topic));
+  }
+  fdds::DataReader* reader = impl_->subscriber->create_datareader_with_profile(
+      impl_->filtered[index], profile_of(topic), listener, fdds::StatusMask::all());
+  if (!reader) {
+    throw std::runtime_error(std::string("cannot create a DDS reader on ") + name);
+  }
+  return reader;
+}
+
+eprosima::fastrtps::rtps::GuidPrefix_t Participant::guid_prefix() const {
+  return impl_->participant->guid().guidPrefix;
 }
 
 }  // namespace quell::dds

@@ -34,6 +34,7 @@ class ReplyWriter {
       }
       service::log_line("warning", {{"event", "dds_reader_missing"}, {what, key}});
     }
+    sample.requester(guid_prefix_hex(to));  // what the requester's content filter selects
     if (!writer_->write(&sample)) {
       service::log_line("error", {{"event", "dds_write_failed"}, {what, key}});
     }

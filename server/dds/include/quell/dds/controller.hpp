@@ -3,6 +3,7 @@
 #pragma once
 
 #include <chrono>
+#include <cstdint>
 #include <memory>
 #include <optional>
 #include <string>
@@ -12,13 +13,31 @@
 
 namespace quell::dds {
 
+struct ControllerOptions {
+  /// Read the answer topics through the content filter "requester = <own GUID prefix>" (see
+  /// quell.idl): only this controller's answers arrive. false: every answer on the domain
+  /// arrives (as for a client without filters) and is sorted by key here.
+  bool content_filter = true;
+};
+
 class Controller {
  public:
   /// Joins the domain with readers for results and commands and writers for the rest.
-  explicit Controller(const DdsConfig& config);
+  explicit Controller(const DdsConfig& config, ControllerOptions options = {});
   ~Controller();
   Controller(const Controller&) = delete;
   Controller& operator=(const Controller&) = delete;
+
+  /// The GUID prefix of this controller's participant as answers carry it in `requester`.
+  std::string requester_id() const;
+
+  /// Samples the answer readers took so far (valid ones, whoever they were for).
+  struct Deliveries {
+    std::uint64_t results = 0;
+    std::uint64_t commands = 0;
+    std::uint64_t measurement_statuses = 0;
+  };
+  Deliveries deliveries() const;
 
   /// Waits until a service's readers and writers are matched (all the topics a controller
   /// talks on): false at the timeout.

@@ -7,6 +7,7 @@
 #include <condition_variable>
 #include <map>
 #include <mutex>
+#include <string>
 
 #include <fastdds/rtps/common/Guid.h>
 #include <fastdds/dds/publisher/DataWriterListener.hpp>
@@ -31,6 +32,9 @@ class MatchTracker : public eprosima::fastdds::dds::DataWriterListener {
   std::map<eprosima::fastrtps::rtps::GuidPrefix_t, int> readers_;  ///< per participant
   int total_ = 0;
 };
+
+/// A GUID prefix as 24 lowercase hex digits, as answers carry it in `requester`.
+std::string guid_prefix_hex(const eprosima::fastrtps::rtps::GuidPrefix_t& prefix);
 
 /// The participant (GUID prefix) of the writer of a received sample.
 eprosima::fastrtps::rtps::GuidPrefix_t writer_participant(

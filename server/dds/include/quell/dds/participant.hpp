@@ -5,7 +5,9 @@
 #include <filesystem>
 #include <memory>
 #include <string>
+#include <vector>
 
+#include <fastdds/rtps/common/Guid.h>
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/publisher/DataWriterListener.hpp>
 #include <fastdds/dds/subscriber/DataReader.hpp>
@@ -51,6 +53,14 @@ class Participant {
                                              eprosima::fastdds::dds::DataWriterListener* listener);
   eprosima::fastdds::dds::DataReader* reader(Topic topic,
                                              eprosima::fastdds::dds::DataReaderListener* listener);
+  /// A reader of the topic's samples that pass a DDS SQL filter, e.g. "requester = %0" with
+  /// parameters {"'0a1b...'"} (string parameters in single quotes).
+  eprosima::fastdds::dds::DataReader* filtered_reader(
+      Topic topic, eprosima::fastdds::dds::DataReaderListener* listener,
+      const std::string& expression, const std::vector<std::string>& parameters);
+
+  /// This participant's GUID prefix (what the service writes in an answer's `requester`).
+  eprosima::fastrtps::rtps::GuidPrefix_t guid_prefix() const;
 
  private:
   struct Impl;
