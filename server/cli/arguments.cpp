@@ -102,13 +102,15 @@ Commands:
       --dds-qos FILE              DDS QoS profiles (default: proto/quell_qos.xml).
       --dds-profile NAME          Participant profile: quell_loopback (default, this machine
                                   only) or quell_network.
+      --dds-security DIR          DDS Security (authentication, access control, encryption)
+                                  with the identity in DIR (proto/security/make_identities.sh).
       --dds-stream-timeout S      Close a stream that sent nothing for S seconds (default 10).
       --config FILE               JSON file with the same settings (keys: listen, data, workers,
                                   queue_capacity, token_file, allow_remote_without_token,
                                   web_root, grace_seconds, max_body_bytes, max_samples,
                                   io_threads, handler_threads, preload_seed, seed_plants,
                                   seed_job, no_fsync, dds_domain, dds_qos, dds_profile,
-                                  dds_stream_timeout); command-line options win.
+                                  dds_security, dds_stream_timeout); command-line options win.
 
 Options:
   -h, --help                      Show this help.

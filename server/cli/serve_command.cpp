@@ -126,13 +126,15 @@ int run_serve(std::span<const std::string> args, std::ostream& out, std::ostream
       dds_front = std::make_unique<dds::DdsFront>(
           dds::DdsConfig{.domain = *options.dds_domain,
                          .qos_file = options.dds_qos,
-                         .participant_profile = options.dds_profile},
+                         .participant_profile = options.dds_profile,
+                         .security_dir = options.dds_security},
           service,
           dds::DdsFrontOptions{.stream_timeout = std::chrono::milliseconds(static_cast<long long>(
                                    options.dds_stream_timeout_seconds * 1e3))});
       service::log_line("info", {{"event", "dds_serving"},
                                  {"domain", *options.dds_domain},
                                  {"profile", options.dds_profile},
+                                 {"security", !options.dds_security.empty()},
                                  {"qos", options.dds_qos.string()}});
     }
     service::log_line("info", {{"event", "listening"},

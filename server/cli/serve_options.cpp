@@ -117,6 +117,8 @@ const std::map<std::string, Setter>& setters() {
       {"dds_qos", [](ServeOptions& o, const std::string&, const std::string& v) { o.dds_qos = v; }},
       {"dds_profile",
        [](ServeOptions& o, const std::string&, const std::string& v) { o.dds_profile = v; }},
+      {"dds_security",
+       [](ServeOptions& o, const std::string&, const std::string& v) { o.dds_security = v; }},
       {"dds_stream_timeout",
        [](ServeOptions& o, const std::string& n, const std::string& v) {
          o.dds_stream_timeout_seconds = parse_seconds(n, v);
@@ -167,7 +169,8 @@ void apply_config(const fs::path& path, ServeOptions& options) {
     }
     // Relative paths in a config file are relative to the file, not to the working directory.
     const bool is_path = key == "data" || key == "token_file" || key == "web_root" ||
-                         key == "seed_plants" || key == "seed_job" || key == "dds_qos";
+                         key == "seed_plants" || key == "seed_job" || key == "dds_qos" ||
+                         key == "dds_security";
     if (is_path && fs::path(text_value).is_relative()) {
       text_value = (path.parent_path() / text_value).string();
     }

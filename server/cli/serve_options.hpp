@@ -26,12 +26,13 @@ struct ServeOptions {
   int handler_threads = 2;
   bool preload_seed = false;
   bool no_fsync = false;  ///< skip fsync of stored files (crash-safe, not power-loss-safe)
-  std::filesystem::path seed_plants;  ///< C1 list: {"plants": [{"name", "model"}, ...]}
-  std::filesystem::path seed_job;     ///< C2 job
-  std::optional<int> dds_domain;      ///< --dds-domain: serve DDS (C6) on this domain
-  std::filesystem::path dds_qos;      ///< --dds-qos: QoS profiles (proto/quell_qos.xml)
+  std::filesystem::path seed_plants;           ///< C1 list: {"plants": [{"name", "model"}, ...]}
+  std::filesystem::path seed_job;              ///< C2 job
+  std::optional<int> dds_domain;               ///< --dds-domain: serve DDS (C6) on this domain
+  std::filesystem::path dds_qos;               ///< --dds-qos: QoS profiles (proto/quell_qos.xml)
   std::string dds_profile = "quell_loopback";  ///< --dds-profile: participant profile
-  double dds_stream_timeout_seconds = 10;      ///< a silent stream is closed after this
+  std::filesystem::path dds_security;      ///< --dds-security: identity files; empty: no security
+  double dds_stream_timeout_seconds = 10;  ///< a silent stream is closed after this
 };
 
 /// Where things are when not configured: --data from XDG_STATE_HOME / HOME, --web-root and the

@@ -35,6 +35,7 @@ add_library(quell_dds
   src/participant.cpp
   src/request_handler.cpp
   src/stream_router.cpp
+  src/security.cpp
   src/stream_learning.cpp
   src/stream_session.cpp
   src/strand_pool.cpp

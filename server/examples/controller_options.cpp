@@ -37,6 +37,7 @@ instead and writes the C3 result.
   --dds-domain N          DDS domain of the service (required).
   --dds-qos FILE          QoS profiles (default: proto/quell_qos.xml).
   --dds-profile NAME      quell_loopback (default) or quell_network.
+  --dds-security DIR      DDS Security with the identity in DIR (as quell serve's).
   --job FILE              C2 job whose axes (desired, plant) are sent.
   --request OUT.json      Request/reply: write the C3 result to OUT.json.
   --stream-id ID          Stream id (default quell-controller; with --streams K, ID-0..K-1).
@@ -98,6 +99,8 @@ ControllerOptions parse_controller_options(std::span<const std::string> args) {
       options.dds.qos_file = value;
     } else if (name == "--dds-profile") {
       options.dds.participant_profile = value;
+    } else if (name == "--dds-security") {
+      options.dds.security_dir = value;
     } else if (name == "--job") {
       options.job = value;
     } else if (name == "--request") {

@@ -9,7 +9,8 @@ add_executable(quell_dds_tests
   errors_test.cpp
   contract_test.cpp
   shutdown_test.cpp
-  content_filter_test.cpp)
+  content_filter_test.cpp
+  security_test.cpp)
 # strand_pool_test reaches the front end's internal StrandPool.
 target_include_directories(quell_dds_tests PRIVATE ${PROJECT_SOURCE_DIR}/server/dds/src)
 target_link_libraries(quell_dds_tests PRIVATE quell::dds quell_test_server

@@ -16,6 +16,7 @@
 #include "quell/service/log.hpp"
 #include "quellPubSubTypes.h"
 #include "quellTypeObject.h"
+#include "security.hpp"
 
 #ifndef QUELL_SOURCE_DIR
 #define QUELL_SOURCE_DIR ""
@@ -124,6 +125,7 @@ Participant::Participant(const DdsConfig& config) : impl_(std::make_unique<Impl>
                              qos.string());
   }
   participant_qos.name(config.name);
+  if (!config.security_dir.empty()) apply_security(config.security_dir, participant_qos);
   impl_->participant =
       factory->create_participant(static_cast<fdds::DomainId_t>(config.domain), participant_qos);
   if (!impl_->participant) {

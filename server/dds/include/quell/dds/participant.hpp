@@ -20,6 +20,8 @@ struct DdsConfig {
   std::filesystem::path qos_file;  ///< empty: default_qos_file()
   std::string participant_profile = "quell_loopback";
   std::string name = "quell";  ///< participant name, seen by DDS tools
+  /// DDS Security: the identity's files (src/security.hpp); empty: none.
+  std::filesystem::path security_dir;
 };
 
 /// proto/quell_qos.xml of the source tree, else the installed copy.
