@@ -12,7 +12,11 @@
   interfaces, multicast discovery, shared memory between local processes). To restrict it to
   one interface, add that address in an interfaceWhiteList as in quell_udp_loopback; across
   networks without multicast, list the peers' addresses in initialPeersList. Run the service
-  with a token-protected REST API when it is reachable from the network.
+  with a token-protected REST API when it is reachable from the network, and DDS Security on
+  both sides: the flag dds-security DIR (quell serve, quell-controller) adds authentication,
+  access control and encryption to whichever profile is chosen (DIR holds the files of one
+  identity: proto/security/make_identities.sh makes throwaway ones, and
+  proto/security/governance.xml is the domain's governance).
 -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <profiles>

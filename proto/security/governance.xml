@@ -1,9 +1,10 @@
 <?xml version="1.0" encoding="UTF-8"?>
 <!--
-  DDS Security governance of a Quell domain (contract C6, `quell serve --dds-security DIR`): only
-  participants authenticated by the domain's CA (builtin.PKI-DH) and allowed by their signed
-  permissions (builtin.Access-Permissions) join; every RTPS message, discovery and liveliness
-  included, is encrypted (builtin.AES-GCM-GMAC). make_identities.sh signs it with the CA.
+  DDS Security governance of a Quell domain (contract C6; quell serve with the flag
+  dds-security): only participants authenticated by the domain's CA (builtin.PKI-DH) and
+  allowed by their signed permissions (builtin.Access-Permissions) join; every RTPS message,
+  discovery and liveliness included, is encrypted (builtin.AES-GCM-GMAC). make_identities.sh
+  signs it with the CA.
 -->
 <dds xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance"
      xsi:noNamespaceSchemaLocation="http://www.omg.org/spec/DDS-SECURITY/20170801/omg_shared_ca_governance.xsd">

@@ -257,16 +257,19 @@ class DdsWriterGone : public DdsContract {
 
 TEST_F(DdsWriterGone, AStreamWhoseWriterLeavesIsClosedUnasked) {
   const std::vector<double> path = smooth_move(2000, 100, 500);
-  // controller_ watches: every reader of quell/commands sees every stream's answers.
+  // A reader without a content filter (as a client written from the IDL alone) sees every
+  // stream's answers; controller_, which filters on its own participant, would not.
+  dds::Controller watcher(controller_config(domain()), {.content_filter = false});
+  ASSERT_TRUE(watcher.wait_for_service(20s));
   auto leaver = std::make_unique<dds::Controller>(controller_config(domain()));
   ASSERT_TRUE(leaver->wait_for_service(20s));
   ASSERT_TRUE(leaver->send_segment(first_segment("leaver", path, 700, 500, 250)));
   ASSERT_TRUE(leaver->next_command("leaver", 20s).has_value());
   leaver.reset();  // its trajectory writer is unmatched
-  const auto first = controller_->next_command("leaver", 10s);
+  const auto first = watcher.next_command("leaver", 10s);
   ASSERT_TRUE(first.has_value());
   EXPECT_EQ(first->status(), "ok");
-  const auto closed = controller_->next_command("leaver", 15s);
+  const auto closed = watcher.next_command("leaver", 15s);
   ASSERT_TRUE(closed.has_value()) << "no close notice";
   EXPECT_EQ(closed->status(), "closed");
   EXPECT_EQ(closed->message(), "controller_left");

@@ -3,6 +3,7 @@
 #include <condition_variable>
 #include <memory>
 #include <mutex>
+#include <vector>
 
 #include "quell/dds/convert.hpp"
 #include "quell/error.hpp"
@@ -45,6 +46,17 @@ void RequestHandler::interrupt_pending(std::chrono::milliseconds timeout) {
 }
 
 void RequestHandler::interrupt() {
+  std::vector<std::string> finished;
+  {
+    const std::lock_guard lock(mutex_);
+    for (const auto& [job_id, request] : pending_) {
+      const auto status = service_.jobs().status(job_id);
+      if (status && *status != codec::JobStatus::kQueued && *status != codec::JobStatus::kRunning)
+        finished.push_back(job_id);
+    }
+  }
+  // A job that finished without its notice reaching this handler still gets its result.
+  for (const std::string& job_id : finished) answer(job_id);
   std::map<std::string, Pending> pending;
   {
     const std::lock_guard lock(mutex_);
