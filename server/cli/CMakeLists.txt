@@ -64,3 +64,6 @@ install(FILES ${PROJECT_SOURCE_DIR}/tests/integration/data/seed_table1_plants.js
 # Contracts (JSON Schemas, OpenAPI) and the DDS QoS profiles, when present.
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/proto/ DESTINATION ${CMAKE_INSTALL_DATADIR}/quell
         FILES_MATCHING PATTERN "*.json" PATTERN "*.yaml" PATTERN "*.xml" PATTERN "*.idl")
+# Beside its governance.xml (share/quell/security), which it signs.
+install(PROGRAMS ${PROJECT_SOURCE_DIR}/proto/security/make_identities.sh
+        DESTINATION ${CMAKE_INSTALL_DATADIR}/quell/security)
