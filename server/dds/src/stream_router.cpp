@@ -200,7 +200,10 @@ void StreamRouter::close(const std::string& id, const std::string& why,
   {
     const std::lock_guard lock(mutex_);
     const auto found = streams_.find(id);
-    if (found == streams_.end()) return;
+    if (found == streams_.end()) {
+      if (done) done();  // ended meanwhile: nothing to tell
+      return;
+    }
     stream = found->second;
     streams_.erase(found);
   }
