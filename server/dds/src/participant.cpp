@@ -65,8 +65,8 @@ constexpr std::array kTopics{Topic::kPlants,           Topic::kRequests, Topic::
 
 fdds::TypeSupport make_type(Topic topic);
 
-// The types' objects are registered (Fast DDS's SQL content filter reads field names from
-// them, on the filtering reader's side and the writer's) but not announced: discovery then
+// The types' objects are registered (Fast DDS's SQL content filter of a controller's reader
+// reads field names from them) but not announced: discovery then
 // matches by type name as before, also with clients whose generated code has no type objects
 // or older ones.
 fdds::TypeSupport type_of(Topic topic) {
@@ -160,8 +160,18 @@ Participant::~Participant() {
 
 fdds::DataWriter* Participant::writer(Topic topic, fdds::DataWriterListener* listener) {
   fdds::Topic* t = impl_->topics[static_cast<std::size_t>(topic)];
-  fdds::DataWriter* writer = impl_->publisher->create_datawriter_with_profile(
-      t, profile_of(topic), listener, fdds::StatusMask::all());
+  fdds::DataWriterQos qos;
+  if (impl_->publisher->get_datawriter_qos_from_profile(profile_of(topic), qos) !=
+      ReturnCode_t::RETCODE_OK) {
+    throw std::runtime_error(std::string("no DDS writer profile ") + profile_of(topic));
+  }
+  // No writer-side content filtering: with it, Fast DDS 2.9.1 delivered no fragmented sample
+  // (a result of ~300 KB) to any reader once two filtered readers were matched
+  // (tests/dds/content_filter_test.cpp); the readers filter on arrival instead.
+  qos.writer_resource_limits().reader_filters_allocation =
+      eprosima::fastrtps::ResourceLimitedContainerConfig::fixed_size_configuration(0);
+  fdds::DataWriter* writer =
+      impl_->publisher->create_datawriter(t, qos, listener, fdds::StatusMask::all());
   if (!writer) {
     throw std::runtime_error(std::string("cannot create a DDS writer on ") + topic_name(topic));
   }
