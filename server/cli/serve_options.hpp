@@ -37,7 +37,8 @@ struct ServeOptions {
   std::optional<int> dds_domain;               ///< --dds-domain: serve DDS (C6) on this domain
   std::filesystem::path dds_qos;               ///< --dds-qos: QoS profiles (proto/quell_qos.xml)
   std::string dds_profile = "quell_loopback";  ///< --dds-profile: participant profile
-  double dds_stream_timeout_seconds = 10;      ///< a silent stream is closed after this
+  std::filesystem::path dds_security;      ///< --dds-security: identity files; empty: no security
+  double dds_stream_timeout_seconds = 10;  ///< a silent stream is closed after this
 };
 
 /// Where things are when not configured: --data from XDG_STATE_HOME / HOME, --web-root and the

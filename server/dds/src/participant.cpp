@@ -2,16 +2,21 @@
 
 #include <algorithm>
 #include <array>
+#include <mutex>
 #include <stdexcept>
 
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
 #include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/topic/ContentFilteredTopic.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
 
+#include "quell/service/log.hpp"
 #include "quellPubSubTypes.h"
+#include "quellTypeObject.h"
+#include "security.hpp"
 
 #ifndef QUELL_SOURCE_DIR
 #define QUELL_SOURCE_DIR ""
@@ -58,7 +63,22 @@ constexpr std::array kTopics{Topic::kPlants,           Topic::kRequests, Topic::
                              Topic::kTrajectory,       Topic::kCommands, Topic::kMeasurements,
                              Topic::kMeasurementStatus};
 
+fdds::TypeSupport make_type(Topic topic);
+
+// The types' objects are registered (Fast DDS's SQL content filter of a controller's reader
+// reads field names from them) but not announced: discovery then
+// matches by type name as before, also with clients whose generated code has no type objects
+// or older ones.
 fdds::TypeSupport type_of(Topic topic) {
+  static std::once_flag registered;
+  std::call_once(registered, [] { registerquellTypes(); });
+  fdds::TypeSupport type = make_type(topic);
+  type->auto_fill_type_object(false);
+  type->auto_fill_type_information(false);
+  return type;
+}
+
+fdds::TypeSupport make_type(Topic topic) {
   switch (topic) {
     case Topic::kPlants:
       return fdds::TypeSupport(new quell::dds::PlantModelPubSubType());
@@ -89,6 +109,7 @@ struct Participant::Impl {
   fdds::Publisher* publisher = nullptr;
   fdds::Subscriber* subscriber = nullptr;
   std::array<fdds::Topic*, kTopics.size()> topics{};
+  std::array<fdds::ContentFilteredTopic*, kTopics.size()> filtered{};  ///< one per topic at most
 };
 
 Participant::Participant(const DdsConfig& config) : impl_(std::make_unique<Impl>()) {
@@ -104,6 +125,7 @@ Participant::Participant(const DdsConfig& config) : impl_(std::make_unique<Impl>
                              qos.string());
   }
   participant_qos.name(config.name);
+  if (!config.security_dir.empty()) apply_security(config.security_dir, participant_qos);
   impl_->participant =
       factory->create_participant(static_cast<fdds::DomainId_t>(config.domain), participant_qos);
   if (!impl_->participant) {
@@ -129,14 +151,27 @@ Participant::Participant(const DdsConfig& config) : impl_(std::make_unique<Impl>
 
 Participant::~Participant() {
   // Entities first (their listeners stop being called), then the participant.
-  impl_->participant->delete_contained_entities();
-  fdds::DomainParticipantFactory::get_instance()->delete_participant(impl_->participant);
+  const bool entities = impl_->participant->delete_contained_entities() == ReturnCode_t::RETCODE_OK;
+  const bool deleted = fdds::DomainParticipantFactory::get_instance()->delete_participant(
+                           impl_->participant) == ReturnCode_t::RETCODE_OK;
+  // Not deleted: its /dev/shm files stay behind (see proto/README.md).
+  if (!entities || !deleted) service::log_line("error", {{"event", "dds_participant_not_deleted"}});
 }
 
 fdds::DataWriter* Participant::writer(Topic topic, fdds::DataWriterListener* listener) {
   fdds::Topic* t = impl_->topics[static_cast<std::size_t>(topic)];
-  fdds::DataWriter* writer = impl_->publisher->create_datawriter_with_profile(
-      t, profile_of(topic), listener, fdds::StatusMask::all());
+  fdds::DataWriterQos qos;
+  if (impl_->publisher->get_datawriter_qos_from_profile(profile_of(topic), qos) !=
+      ReturnCode_t::RETCODE_OK) {
+    throw std::runtime_error(std::string("no DDS writer profile ") + profile_of(topic));
+  }
+  // No writer-side content filtering: with it, Fast DDS 2.9.1 delivered no fragmented sample
+  // (a result of ~300 KB) to any reader once two filtered readers were matched
+  // (tests/dds/content_filter_test.cpp); the readers filter on arrival instead.
+  qos.writer_resource_limits().reader_filters_allocation =
+      eprosima::fastrtps::ResourceLimitedContainerConfig::fixed_size_configuration(0);
+  fdds::DataWriter* writer =
+      impl_->publisher->create_datawriter(t, qos, listener, fdds::StatusMask::all());
   if (!writer) {
     throw std::runtime_error(std::string("cannot create a DDS writer on ") + topic_name(topic));
   }
@@ -151,6 +186,32 @@ fdds::DataReader* Participant::reader(Topic topic, fdds::DataReaderListener* lis
     throw std::runtime_error(std::string("cannot create a DDS reader on ") + topic_name(topic));
   }
   return reader;
+}
+
+fdds::DataReader* Participant::filtered_reader(Topic topic, fdds::DataReaderListener* listener,
+                                               const std::string& expression,
+                                               const std::vector<std::string>& parameters) {
+  const std::size_t index = static_cast<std::size_t>(topic);
+  if (impl_->filtered[index]) {
+    throw std::logic_error(std::string("a second filtered reader on ") + topic_name(topic));
+  }
+  const std::string name = std::string(topic_name(topic)) + "/filtered";
+  impl_->filtered[index] = impl_->participant->create_contentfilteredtopic(
+      name, impl_->topics[index], expression, parameters);
+  if (!impl_->filtered[index]) {
+    throw std::runtime_error("cannot create the content filter '" + expression + "' on " +
+                             topic_name(topic));
+  }
+  fdds::DataReader* reader = impl_->subscriber->create_datareader_with_profile(
+      impl_->filtered[index], profile_of(topic), listener, fdds::StatusMask::all());
+  if (!reader) {
+    throw std::runtime_error(std::string("cannot create a DDS reader on ") + name);
+  }
+  return reader;
+}
+
+eprosima::fastrtps::rtps::GuidPrefix_t Participant::guid_prefix() const {
+  return impl_->participant->guid().guidPrefix;
 }
 
 }  // namespace quell::dds

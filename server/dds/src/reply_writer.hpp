@@ -34,9 +34,19 @@ class ReplyWriter {
       }
       service::log_line("warning", {{"event", "dds_reader_missing"}, {what, key}});
     }
+    sample.requester(guid_prefix_hex(to));  // what the requester's content filter selects
     if (!writer_->write(&sample)) {
       service::log_line("error", {{"event", "dds_write_failed"}, {what, key}});
     }
+  }
+
+  /// Waits up to `timeout` until every matched reader has acknowledged every sample written
+  /// (before the participant is deleted, so that the last answers are not lost with it).
+  bool wait_acknowledged(std::chrono::milliseconds timeout) {
+    const auto ms = timeout.count();
+    return writer_->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(
+               static_cast<int32_t>(ms / 1000), static_cast<uint32_t>((ms % 1000) * 1'000'000))) ==
+           ReturnCode_t::RETCODE_OK;
   }
 
   /// Whether publish(..., wait = true, ...) to `to` would not wait.

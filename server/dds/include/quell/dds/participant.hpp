@@ -5,7 +5,9 @@
 #include <filesystem>
 #include <memory>
 #include <string>
+#include <vector>
 
+#include <fastdds/rtps/common/Guid.h>
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/publisher/DataWriterListener.hpp>
 #include <fastdds/dds/subscriber/DataReader.hpp>
@@ -18,6 +20,8 @@ struct DdsConfig {
   std::filesystem::path qos_file;  ///< empty: default_qos_file()
   std::string participant_profile = "quell_loopback";
   std::string name = "quell";  ///< participant name, seen by DDS tools
+  /// DDS Security: the identity's files (src/security.hpp); empty: none.
+  std::filesystem::path security_dir;
 };
 
 /// proto/quell_qos.xml of the source tree, else the installed copy.
@@ -51,6 +55,14 @@ class Participant {
                                              eprosima::fastdds::dds::DataWriterListener* listener);
   eprosima::fastdds::dds::DataReader* reader(Topic topic,
                                              eprosima::fastdds::dds::DataReaderListener* listener);
+  /// A reader of the topic's samples that pass a DDS SQL filter, e.g. "requester = %0" with
+  /// parameters {"'0a1b...'"} (string parameters in single quotes).
+  eprosima::fastdds::dds::DataReader* filtered_reader(
+      Topic topic, eprosima::fastdds::dds::DataReaderListener* listener,
+      const std::string& expression, const std::vector<std::string>& parameters);
+
+  /// This participant's GUID prefix (what the service writes in an answer's `requester`).
+  eprosima::fastrtps::rtps::GuidPrefix_t guid_prefix() const;
 
  private:
   struct Impl;
