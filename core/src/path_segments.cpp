@@ -77,9 +77,7 @@ std::vector<PathSegment> merge_short_lines(std::vector<PathSegment> in, const To
         const double chord = (b - a).norm();
         if (chord <= kTinyLength) break;
         bool within = true;
-        double along = 0;
         for (std::size_t k = i; k <= j && within; ++k) {
-          along += in[k].length;
           const Eigen::Vector3d p = in[k].p1;
           const double t = std::clamp((p - a).dot(b - a) / (chord * chord), 0.0, 1.0);
           const double e = in[i].e0 + t * (in[j + 1].e1 - in[i].e0);
