@@ -42,3 +42,19 @@ add_executable(quell_toolpath_tests gcode_reader_test.cpp path_planner_test.cpp
 target_link_libraries(quell_toolpath_tests PRIVATE quell::core GTest::gtest_main quell_warnings)
 target_compile_definitions(quell_toolpath_tests PRIVATE QUELL_TEST_DATA_DIR="${QUELL_TEST_DATA_DIR}")
 gtest_discover_tests(quell_toolpath_tests DISCOVERY_TIMEOUT 30)
+
+# Independent check of the planned trajectory (issue 17): a node script runs `quell compensate`
+# on the slicer disc and a hand-made program (corners, arcs, a helix) and checks the plan from
+# the G-code's own geometry: end points, arcs, per-axis limits, time-optimal bound.
+find_program(QUELL_NODE_FOR_TOOLPATH node)
+if(TARGET quell AND QUELL_NODE_FOR_TOOLPATH)
+  add_test(NAME toolpath.independent_check
+           COMMAND ${QUELL_NODE_FOR_TOOLPATH} ${CMAKE_CURRENT_SOURCE_DIR}/toolpath_check.mjs
+                   $<TARGET_FILE:quell> --all
+                   ${PROJECT_SOURCE_DIR}/tests/data/toolpath/seed_printer_machine.json
+                   ${PROJECT_SOURCE_DIR}/tests/data/slicer/disc.gcode
+                   ${PROJECT_SOURCE_DIR}/tests/data/toolpath/corner_arc_helix.gcode)
+  set_tests_properties(toolpath.independent_check PROPERTIES TIMEOUT 300)
+elseif(NOT QUELL_NODE_FOR_TOOLPATH)
+  message(WARNING "tests/core: node not found (scripts/packages.txt lists nodejs); toolpath.independent_check skipped")
+endif()
