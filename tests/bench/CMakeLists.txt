@@ -62,3 +62,12 @@ add_executable(quell_bench_full_lookahead full_lookahead_scaling.cpp patent_meth
                                           patent_scaling.cpp)
 quell_bench_reads_test_data(quell_bench_full_lookahead)
 target_include_directories(quell_bench_full_lookahead PRIVATE ${PROJECT_SOURCE_DIR}/core/src)
+
+# A large slicer job (issue 17): ~20,000 moves stacked from the slicer disc; read_gcode and
+# plan_toolpath timed apart (goal: planning <= 1 s), the whole `quell compensate` job in samples/s.
+if(TARGET quell)
+  add_executable(quell_bench_toolpath toolpath_plan.cpp)
+  quell_bench_reads_test_data(quell_bench_toolpath)
+  target_compile_definitions(quell_bench_toolpath PRIVATE QUELL_CLI_PATH="$<TARGET_FILE:quell>")
+  add_dependencies(quell_bench_toolpath quell)
+endif()
