@@ -26,7 +26,8 @@ if (process.argv[3] === '--all') {
   for (const p of programs)
     for (const extra of [[], ['--s-curve']]) {
       try {
-        execFileSync(process.execPath, [fileURLToPath(import.meta.url), quellPath, p, machineFile, ...extra], { stdio: 'inherit' });
+        const args = [fileURLToPath(import.meta.url), quellPath, p, machineFile, ...extra];
+        execFileSync(process.execPath, args, { stdio: 'inherit' });
       } catch {
         bad++;
       }
@@ -73,13 +74,22 @@ function parse(text) {
     for (const g of gs) {
       if (g === 90) absolute = true;
       else if (g === 91) absolute = false;
-      else if (g === 92) { AXES.forEach((a, i) => { if (w[a.toUpperCase()] !== undefined) pos[i] = w[a.toUpperCase()]; }); motion = 'none'; }
-      else if (g === 4) { moves.push({ kind: 'dwell', dwell: w.P !== undefined ? w.P / 1000 : w.S ?? 0 }); motion = 'none'; }
+      else if (g === 92) {
+        AXES.forEach((a, i) => {
+          if (w[a.toUpperCase()] !== undefined) pos[i] = w[a.toUpperCase()];
+        });
+        motion = 'none';
+      } else if (g === 4) {
+        moves.push({ kind: 'dwell', dwell: w.P !== undefined ? w.P / 1000 : (w.S ?? 0) });
+        motion = 'none';
+      }
       else if (g === 28) {
         const named = ['X', 'Y', 'Z'].filter((a) => w[a] !== undefined);
         const end = [...pos];
-        (named.length ? named : ['X', 'Y', 'Z']).forEach((a) => { end['XYZ'.indexOf(a)] = home['XYZ'.indexOf(a)]; });
-        if (end.some((v, i) => v !== pos[i])) moves.push({ kind: 'line', start: [...pos], end, feed: rapid, stopBefore: true });
+        for (const a of named.length ? named : ['X', 'Y', 'Z'])
+          end['XYZ'.indexOf(a)] = home['XYZ'.indexOf(a)];
+        if (end.some((v, i) => v !== pos[i]))
+          moves.push({ kind: 'line', start: [...pos], end, feed: rapid, stopBefore: true });
         pos = [...end];
         stopNext = true; // the planner stops where the machine waits (after homing too)
         motion = 'none';
@@ -95,14 +105,21 @@ function parse(text) {
       end[i] = (i === 3 ? absE && absolute : absolute) ? v : pos[i] + v;
     });
     if (end.every((v, i) => v === pos[i])) continue;
-    const m = { kind: motion <= 1 ? 'line' : 'arc', start: [...pos], end, feed: motion === 0 ? rapid : feed, stopBefore: stopNext };
+    const m = {
+      kind: motion <= 1 ? 'line' : 'arc',
+      start: [...pos],
+      end,
+      feed: motion === 0 ? rapid : feed,
+      stopBefore: stopNext,
+    };
     stopNext = false;
     if (motion >= 2) {
       const cx = pos[0] + (w.I ?? 0), cy = pos[1] + (w.J ?? 0);
       const r = Math.hypot(pos[0] - cx, pos[1] - cy);
       const a0 = Math.atan2(pos[1] - cy, pos[0] - cx);
       let sweep = Math.atan2(end[1] - cy, end[0] - cx) - a0;
-      if (motion === 3) { while (sweep <= 1e-12) sweep += 2 * Math.PI; } else { while (sweep >= -1e-12) sweep -= 2 * Math.PI; }
+      if (motion === 3) while (sweep <= 1e-12) sweep += 2 * Math.PI;
+      else while (sweep >= -1e-12) sweep -= 2 * Math.PI;
       Object.assign(m, { cx, cy, r, a0, sweep, rise: end[2] - pos[2] });
     }
     moves.push(m);
@@ -138,11 +155,17 @@ function geometry(m, s) {
 // ---- run quell ----
 const dir = mkdtempSync(join(tmpdir(), 'quell-toolpath-check-'));
 writeFileSync(join(dir, 'machine.json'), JSON.stringify(machine));
-execFileSync(quell, ['compensate', program, '--machine', join(dir, 'machine.json'), '-o', join(dir, 'result.json')], { stdio: ['ignore', 'ignore', 'inherit'] });
+const run = ['compensate', program, '--machine', join(dir, 'machine.json')];
+execFileSync(quell, [...run, '-o', join(dir, 'result.json')], {
+  stdio: ['ignore', 'ignore', 'inherit'],
+});
 const tp = JSON.parse(readFileSync(join(dir, 'result.json'), 'utf8')).toolpath;
 const P = AXES.map((a) => tp.axes.find((x) => x.name === a).planned);
 const N = P[0].length;
-console.log(`${program}: ${tp.profile}, ${N} samples, duration ${tp.duration_s.toFixed(4)} s, ${tp.blends} blends, ${tp.stops} stops, K ${tp.smoothing_samples}`);
+console.log(
+  `${program}: ${tp.profile}, ${N} samples, duration ${tp.duration_s.toFixed(4)} s, ` +
+    `${tp.blends} blends, ${tp.stops} stops, K ${tp.smoothing_samples}`,
+);
 
 const moves = parse(readFileSync(program, 'utf8'));
 const paths = moves.filter((m) => m.kind !== 'dwell');
@@ -184,7 +207,10 @@ for (let j = 0; j < paths.length; j++) {
   corner.push({ phi, stop: stop || phi >= Math.PI - 1e-9 });
 }
 if (geometric) {
-let k = 0, worstCorner = 0, worstExact = 0;
+let k = 0, worstCorner = 0, worstExact = 0, since = 0;
+const S = [0]; // planned XYZ travel at each sample
+for (let q = 1; q < N; q++)
+  S.push(S[q - 1] + Math.hypot(P[0][q] - P[0][q - 1], P[1][q] - P[1][q - 1], P[2][q] - P[2][q - 1]));
 const matched = [];
 for (let j = 0; j < paths.length; j++) {
   const m = paths[j], p = m.end.slice(0, 3);
@@ -195,23 +221,41 @@ for (let j = 0; j < paths.length; j++) {
   const loose = isCorner || (short(m) && short(paths[j + 1]));
   const tol = loose ? tolCorner : tolExact;
   // First sample segment at or after the previous match within the tolerance, then on to the
-  // local minimum; a full circle must first go half way round.
+  // local minimum; a full circle must first go half way round. The search stops after the
+  // programmed length since the last end point found (+ 1 um) of planned travel from the end of
+  // its sample segment: the planned path is no longer than the program's (blends cut corners),
+  // so a later pass over the same point cannot stand in for a missed one.
+  since += moveLength(m);
+  const limit = S[Math.min(k + 1, N - 1)] + since + 1e-3;
   let start = k;
   if (m.kind === 'arc' && Math.abs(m.sweep) > Math.PI) {
-    const far = [m.cx + m.r * Math.cos(m.a0 + m.sweep / 2), m.cy + m.r * Math.sin(m.a0 + m.sweep / 2), (m.start[2] + m.end[2]) / 2];
+    const mid = m.a0 + m.sweep / 2;
+    const zMid = (m.start[2] + m.end[2]) / 2;
+    const far = [m.cx + m.r * Math.cos(mid), m.cy + m.r * Math.sin(mid), zMid];
     while (start < N - 2 && distToSegment(far, start) > 1e-3) start++;
   }
   let q = start;
-  while (q < N - 1 && distToSegment(p, q) > tol) q++;
-  if (q >= N - 1) { fail(`(i) end point of move ${j} (${p.map((v) => v.toFixed(3))}) not reached within ${tol.toExponential(2)} mm`); matched.push(k); continue; }
+  while (q < N - 1 && S[q] <= limit && distToSegment(p, q) > tol) q++;
+  if (q >= N - 1 || distToSegment(p, q) > tol) {
+    const at = p.map((x) => x.toFixed(3));
+    fail(`(i) end point of move ${j} (${at}) not reached within ${tol.toExponential(2)} mm`);
+    matched.push(k);
+    continue;
+  }
   while (q + 1 < N - 1 && distToSegment(p, q + 1) <= distToSegment(p, q)) q++;
   const d = distToSegment(p, q);
   if (loose) worstCorner = Math.max(worstCorner, d);
   else worstExact = Math.max(worstExact, d);
   matched.push(q);
+  since = 0;
   k = q;
 }
-console.log(`(i)   ${paths.length} end points: corners and merged vertices within ${(worstCorner * 1e3).toFixed(4)} um (tolerance ${(tolCorner * 1e3).toFixed(4)} um), stops/tangent points within ${(worstExact * 1e3).toFixed(4)} um (tolerance ${(tolExact * 1e3).toFixed(4)} um)`);
+const um = (x, digits = 4) => (x * 1e3).toFixed(digits);
+console.log(
+  `(i)   ${paths.length} end points: corners and merged vertices within ${um(worstCorner)} um ` +
+    `(tolerance ${um(tolCorner)} um), stops/tangent points within ${um(worstExact)} um ` +
+    `(tolerance ${um(tolExact)} um)`,
+);
 
 // ---- (ii) arcs ----
 let arcSamples = 0, worstArc = 0;
@@ -235,31 +279,47 @@ for (let j = 0; j < paths.length; j++) {
     arcSamples++;
   }
 }
-if (worstArc > tolArc) fail(`(ii) an arc sample is ${(worstArc * 1e3).toFixed(4)} um off its circle`);
-console.log(`(ii)  ${arcSamples} samples on ${paths.filter((m) => m.kind === 'arc').length} programmed arcs: within ${(worstArc * 1e3).toExponential(2)} um of the circle (tolerance ${(tolArc * 1e3).toFixed(4)} um)`);
+const arcs = paths.filter((m) => m.kind === 'arc').length;
+if (worstArc > tolArc) fail(`(ii) an arc sample is ${um(worstArc)} um off its circle`);
+console.log(
+  `(ii)  ${arcSamples} samples on ${arcs} programmed arcs: within ` +
+    `${(worstArc * 1e3).toExponential(2)} um of the circle (tolerance ${um(tolArc)} um)`,
+);
 } else {
-  console.log(`(i), (ii) on the trapezoid plan (S-curve rounding ${(tp.max_smoothing_deviation_mm * 1e3).toFixed(1)} um, K ${tp.smoothing_samples})`);
+  const rounding = (tp.max_smoothing_deviation_mm * 1e3).toFixed(1);
+  const k = tp.smoothing_samples;
+  console.log(`(i), (ii) on the trapezoid plan (S-curve rounding ${rounding} um, K ${k})`);
 }
 
 // ---- (iii) finite differences ----
 // A first difference is the mean velocity over the sample interval, a second difference a
 // triangle-weighted mean of the acceleration over two intervals, a third of the jerk: each is
-// within the bound the continuous trajectory keeps. The tolerance covers only the rounding of
-// positions (~1e-13 mm relative to 200 mm): 1e-6 of the limit plus 1e-11 mm / Ts^n.
+// within the bound the continuous trajectory keeps (a velocity step dv where the direction
+// jumps adds dv / Ts to one second difference: the planner keeps that within a_i / 2). The
+// tolerance covers only the rounding of positions (~1e-13 mm relative to 200 mm): 1e-6 of the
+// limit plus 1e-11 mm / Ts^n.
 const tolFD = (limit, n) => limit * 1e-6 + 1e-11 / ts ** n;
 for (let i = 0; i < 4; i++) {
   const x = P[i], L = lim[i];
   let vm = 0, am = 0, jm = 0;
   for (let q = 0; q + 1 < N; q++) vm = Math.max(vm, Math.abs(x[q + 1] - x[q]) / ts);
-  for (let q = 1; q + 1 < N; q++) am = Math.max(am, Math.abs(x[q + 1] - 2 * x[q] + x[q - 1]) / ts ** 2);
-  for (let q = 1; q + 2 < N; q++) jm = Math.max(jm, Math.abs(x[q + 2] - 3 * x[q + 1] + 3 * x[q] - x[q - 1]) / ts ** 3);
+  for (let q = 1; q + 1 < N; q++)
+    am = Math.max(am, Math.abs(x[q + 1] - 2 * x[q] + x[q - 1]) / ts ** 2);
+  for (let q = 1; q + 2 < N; q++)
+    jm = Math.max(jm, Math.abs(x[q + 2] - 3 * x[q + 1] + 3 * x[q] - x[q - 1]) / ts ** 3);
   const jerkChecked = sCurve && L.jerk !== undefined;
-  let line = `(iii) ${AXES[i]}: |v| ${vm.toFixed(3)} / ${L.velocity}, |a| ${am.toFixed(2)} / ${L.acceleration}`;
-  line += jerkChecked ? `, |j| ${jm.toFixed(0)} / ${L.jerk}` : `, |j| ${jm.toExponential(2)} (not limited: trapezoid)`;
+  let line = `(iii) ${AXES[i]}: |v| ${vm.toFixed(3)} / ${L.velocity}, ` +
+    `|a| ${am.toFixed(2)} / ${L.acceleration}`;
+  line += jerkChecked
+    ? `, |j| ${jm.toFixed(0)} / ${L.jerk}`
+    : `, |j| ${jm.toExponential(2)} (not limited: trapezoid)`;
   console.log(line);
-  if (vm > L.velocity + tolFD(L.velocity, 1)) fail(`(iii) ${AXES[i]} velocity ${vm} > ${L.velocity}`);
-  if (am > L.acceleration + tolFD(L.acceleration, 2)) fail(`(iii) ${AXES[i]} acceleration ${am} > ${L.acceleration}`);
-  if (jerkChecked && jm > L.jerk + tolFD(L.jerk, 3)) fail(`(iii) ${AXES[i]} jerk ${jm} > ${L.jerk}`);
+  const name = AXES[i];
+  if (vm > L.velocity + tolFD(L.velocity, 1)) fail(`(iii) ${name} velocity ${vm} > ${L.velocity}`);
+  if (am > L.acceleration + tolFD(L.acceleration, 2))
+    fail(`(iii) ${name} acceleration ${am} > ${L.acceleration}`);
+  if (jerkChecked && jm > L.jerk + tolFD(L.jerk, 3))
+    fail(`(iii) ${name} jerk ${jm} > ${L.jerk}`);
 }
 
 // ---- (iv) time-optimal bound ----
@@ -281,8 +341,17 @@ function accelRange(g, v) { // [lowest, highest] feasible a_t at speed v, or nul
 }
 function speedCap(m, g) {
   let v = m.feed > 0 ? m.feed : Infinity;
-  for (let i = 0; i < 4; i++) if (Math.abs(g.d[i]) > 1e-15) v = Math.min(v, lim[i].velocity / Math.abs(g.d[i]));
-  if (!accelRange(g, v)) { let a = 0, b = v; for (let it = 0; it < 60; it++) { const c = (a + b) / 2; if (accelRange(g, c)) a = c; else b = c; } v = a; }
+  for (let i = 0; i < 4; i++)
+    if (Math.abs(g.d[i]) > 1e-15) v = Math.min(v, lim[i].velocity / Math.abs(g.d[i]));
+  if (!accelRange(g, v)) {
+    let a = 0, b = v; // bisection: the feasible speeds are an interval from 0
+    for (let it = 0; it < 60; it++) {
+      const c = (a + b) / 2;
+      if (accelRange(g, c)) a = c;
+      else b = c;
+    }
+    v = a;
+  }
   return v;
 }
 const pts = []; // {g, vmax, ds (to next)}
@@ -297,7 +366,8 @@ for (let j = 0; j < paths.length; j++) {
       if (j === 0 || paths[j - 1] === undefined || corner[j - 1].stop) vmax = 0;
       else if (corner[j - 1].phi > 1e-9) {
         const sh = Math.cos(corner[j - 1].phi / 2); // sin(theta/2), theta = pi - phi
-        vmax = Math.min(vmax, pts[pts.length - 1].vmax, Math.sqrt((aMaxXYZ * delta * sh) / (1 - sh)));
+        const cornerSpeed = Math.sqrt((aMaxXYZ * delta * sh) / (1 - sh));
+        vmax = Math.min(vmax, pts[pts.length - 1].vmax, cornerSpeed);
       } else vmax = Math.min(vmax, pts[pts.length - 1].vmax);
       if (j > 0) pts.pop(); // the junction point: one point with the lower cap
     }
@@ -318,11 +388,17 @@ for (let q = v.length - 1; q > 0; q--) {
   v[q - 1] = Math.min(v[q - 1], Math.sqrt(v[q] * v[q] + 2 * down * pts[q - 1].ds));
 }
 let bound = dwell;
-for (let q = 0; q + 1 < v.length; q++) if (pts[q].ds > 0) bound += (2 * pts[q].ds) / (v[q] + v[q + 1]);
+for (let q = 0; q + 1 < v.length; q++)
+  if (pts[q].ds > 0) bound += (2 * pts[q].ds) / (v[q] + v[q + 1]);
 const ratio = tp.duration_s / bound;
-console.log(`(iv)  planned ${tp.duration_s.toFixed(4)} s, time-optimal bound ${bound.toFixed(4)} s (${pts.length} grid points), planned / bound = ${ratio.toFixed(4)}`);
-if (!(tp.duration_s >= bound * (1 - 1e-3))) fail(`(iv) planned ${tp.duration_s} s is below the lower bound ${bound} s`);
-if (!(tp.duration_s <= 1.05 * bound)) fail(`(iv) planned ${tp.duration_s} s is more than 5 % above the bound ${bound} s`);
+console.log(
+  `(iv)  planned ${tp.duration_s.toFixed(4)} s, time-optimal bound ${bound.toFixed(4)} s ` +
+    `(${pts.length} grid points), planned / bound = ${ratio.toFixed(4)}`,
+);
+if (!(tp.duration_s >= bound * (1 - 1e-3)))
+  fail(`(iv) planned ${tp.duration_s} s is below the lower bound ${bound} s`);
+if (!(tp.duration_s <= 1.05 * bound))
+  fail(`(iv) planned ${tp.duration_s} s is more than 5 % above the bound ${bound} s`);
 
 console.log(failures ? `${failures} check(s) failed` : 'all checks passed');
 process.exit(failures ? 1 : 0);
