@@ -210,7 +210,7 @@ if (geometric) {
 let k = 0, worstCorner = 0, worstExact = 0, since = 0;
 const S = [0]; // planned XYZ travel at each sample
 for (let q = 1; q < N; q++)
-  S.push(S[q - 1] + Math.hypot(P[0][q] - P[0][q - 1], P[1][q] - P[1][q - 1], P[2][q] - P[2][q - 1]));
+  S.push(S[q - 1] + Math.hypot(...[0, 1, 2].map((i) => P[i][q] - P[i][q - 1])));
 const matched = [];
 for (let j = 0; j < paths.length; j++) {
   const m = paths[j], p = m.end.slice(0, 3);
