@@ -26,7 +26,10 @@ add_custom_command(
 add_library(quell_dds_types STATIC ${generated})
 target_include_directories(quell_dds_types PUBLIC ${generated_dir})
 target_link_libraries(quell_dds_types PUBLIC fastrtps fastcdr)
-set_target_properties(quell_dds_types PROPERTIES POSITION_INDEPENDENT_CODE ON)
+# C++17 for fastddsgen's output: with -typeobject it instantiates fastcdr 1.0's array
+# serializers, whose `uint8_t == Cdr::Endianness` comparisons C++20's rewritten operator
+# candidates make ambiguous for clang 14 (the debug-asan build). The code is C++11.
+set_target_properties(quell_dds_types PROPERTIES POSITION_INDEPENDENT_CODE ON CXX_STANDARD 17)
 
 add_library(quell_dds
   src/convert.cpp
