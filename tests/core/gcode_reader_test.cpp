@@ -82,7 +82,9 @@ TEST(GcodeReader, RadiusFormBothSides) {
   EXPECT_NEAR(b.center.y(), 10, 1e-12);
   EXPECT_NEAR(b.sweep, 3 * kPi / 2, 1e-12);
   // G2 R10 goes the other way round the short side: centre (10, 10), sweep -pi/2.
-  const ArcGeometry& c = *read_gcode("G0 X10 Y0\nG2 X0 Y10 R10 F60\n").moves[1].arc;
+  const Toolpath c_path =
+      read_gcode("G0 X10 Y0\nG2 X0 Y10 R10 F60\n");  // kept: the arc lives in it
+  const ArcGeometry& c = *c_path.moves[1].arc;
   EXPECT_NEAR(c.center.x(), 10, 1e-12);
   EXPECT_NEAR(c.center.y(), 10, 1e-12);
   EXPECT_NEAR(c.sweep, -kPi / 2, 1e-12);
@@ -90,7 +92,9 @@ TEST(GcodeReader, RadiusFormBothSides) {
 
 TEST(GcodeReader, FullCircleAndHelix) {
   // End point = start point with I J: a full turn, clockwise.
-  const ArcGeometry& full = *read_gcode("G0 X10 Y0\nG2 X10 Y0 I-10 J0 F60\n").moves[1].arc;
+  const Toolpath full_path =
+      read_gcode("G0 X10 Y0\nG2 X10 Y0 I-10 J0 F60\n");  // kept: the arc lives in it
+  const ArcGeometry& full = *full_path.moves[1].arc;
   EXPECT_NEAR(full.sweep, -2 * kPi, 1e-12);
   EXPECT_NEAR(full.length(), 20 * kPi, 1e-12);
   // Helix: two counter-clockwise turns (P2) of radius 10 rising 5 mm: length
@@ -108,13 +112,17 @@ TEST(GcodeReader, FullCircleAndHelix) {
 TEST(GcodeReader, ArcPlanesG18AndG19) {
   // G18 (ZX, seen from +Y): X10 -> Z10 counter-clockwise about (0, 0, 0) is 3/4 of a turn
   // through Z = -10 (a third of the way: angle pi from +X in (Z, X) coordinates).
-  const ArcGeometry& zx = *read_gcode("G18\nG0 X10 Y0 Z0\nG3 X0 Z10 I-10 K0 F60\n").moves[1].arc;
+  const Toolpath zx_path =
+      read_gcode("G18\nG0 X10 Y0 Z0\nG3 X0 Z10 I-10 K0 F60\n");  // kept: the arc lives in it
+  const ArcGeometry& zx = *zx_path.moves[1].arc;
   EXPECT_NEAR(zx.sweep, 3 * kPi / 2, 1e-12);
   EXPECT_NEAR(zx.at(1.0 / 3).z(), -10, 1e-12);
   EXPECT_NEAR(zx.at(1.0 / 3).x(), 0, 1e-12);
   // G19 (YZ, seen from +X): Y10 -> Z10 counter-clockwise is a quarter turn through
   // (Y, Z) = (7.07, 7.07).
-  const ArcGeometry& yz = *read_gcode("G19\nG0 X0 Y10 Z0\nG3 Y0 Z10 J-10 K0 F60\n").moves[1].arc;
+  const Toolpath yz_path =
+      read_gcode("G19\nG0 X0 Y10 Z0\nG3 Y0 Z10 J-10 K0 F60\n");  // kept: the arc lives in it
+  const ArcGeometry& yz = *yz_path.moves[1].arc;
   EXPECT_NEAR(yz.sweep, kPi / 2, 1e-12);
   EXPECT_NEAR(yz.at(0.5).y(), 10 / std::sqrt(2.0), 1e-12);
   EXPECT_NEAR(yz.at(0.5).z(), 10 / std::sqrt(2.0), 1e-12);
@@ -212,7 +220,9 @@ TEST(GcodeReader, RefusesBadProgramsWithLineAndWord) {
   }
   // Within the tolerance (1 um off on radius 10) the arc is accepted, its centre moved onto
   // the bisector so that both radii agree.
-  const ArcGeometry& fixed = *read_gcode("G0 X0 Y10\nG2 X10.001 Y0 I0 J-10 F60\n").moves[1].arc;
+  const Toolpath fixed_path =
+      read_gcode("G0 X0 Y10\nG2 X10.001 Y0 I0 J-10 F60\n");  // kept: the arc lives in it
+  const ArcGeometry& fixed = *fixed_path.moves[1].arc;
   EXPECT_NEAR((fixed.at(1) - Eigen::Vector3d(10.001, 0, 0)).norm(), 0, 1e-12);
   EXPECT_NEAR((fixed.at(0) - Eigen::Vector3d(0, 10, 0)).norm(), 0, 1e-12);
   // The error carries its field path once nested.
