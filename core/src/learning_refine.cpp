@@ -251,6 +251,25 @@ PredictionError prediction_error(const Eigen::VectorXd& residual, const Eigen::V
   return e;
 }
 
+/// `residual` less its least-squares fit by the free motions of `model`'s modes (their
+/// unforced response from the record's unknown first state, two columns per mode).
+Eigen::VectorXd free_response_residual(const Record& r, const ModalModel& model,
+                                       const Eigen::VectorXd& residual) {
+  const Eigen::Index modes = static_cast<Eigen::Index>(model.modes.size());
+  Eigen::MatrixXd free(fitted_rows(r), 2 * modes), cols(fitted_rows(r), 4), raw;
+  for (Eigen::Index i = 0; i < modes; ++i) {
+    const Mode& m = model.modes[static_cast<std::size_t>(i)];
+    mode_columns(r, kTwoPi * m.frequency_hz, std::max(m.damping_ratio, 1e-5), raw, cols);
+    free.middleCols(2 * i, 2) = cols.rightCols(2);
+  }
+  for (Eigen::Index c = 0; c < free.cols(); ++c)  // unit columns, as in the fit's solve
+    if (const double n = free.col(c).norm(); n > 0) free.col(c) /= n;
+  Eigen::CompleteOrthogonalDecomposition<Eigen::MatrixXd> cod;
+  cod.setThreshold(1e-12);
+  cod.compute(free);
+  return residual - free * cod.solve(residual);
+}
+
 void validate_run(const ModalModel& start, const Eigen::VectorXd& command,
                   const Eigen::VectorXd& measured, double ts) {
   if (start.modes.empty()) throw InvalidInput("model.modes", "must list at least one mode");
@@ -327,10 +346,10 @@ ModelRefinement refine_modal_model(const ModalModel& start, const Eigen::VectorX
     const Eigen::VectorXd model =
         o.quantity == MeasuredQuantity::kAcceleration ? Eigen::VectorXd(p.segment(1, L - 2)) : p;
     Eigen::VectorXd residual = r.y - model;
-    // With estimate_initial_state, `before` is the start model from rest, without the free
-    // response the fit gets: it favours a refit of a record that starts mid-motion. Known;
-    // the stream learner's 5 % margin was tuned on it (fitting the start model's free response
-    // here made it refuse refits whose gain was under the noise - see the README's notes).
+    // A record that starts mid-motion: the start model gets the free response from its best
+    // initial state too, as the fit does, so that the two are compared like with like (from
+    // rest it would miss that motion, and any refit of such a window would look better).
+    if (r.free_response) residual = free_response_residual(r, start, residual);
     return prediction_error(residual, r.y);
   };
 

@@ -113,18 +113,12 @@ TEST(DdsLearning, ASimulatedMachineTeachesTheStreamItsPlant) {
     std::printf("axis %zu: last second %.4g mm over DDS (reference, true plant: %.4g mm)\n", a,
                 tracking["last_second_rms_error"].get<double>(), reference);
     // Noise-free measurements (with noise the fits' timing on a loaded machine decided the
-    // last second; the core test runs the noisy cases with the fits in step). The brief asks
-    // for 2x the true plant's figure; over DDS it came out at 1.0x-3.1x in 4 runs (1.0x when
-    // the fits from the stream's start were the last ones applied): fits of later windows,
-    // which estimate the modes' initial state, move an exact model slightly (refine's `before`
-    // is from rest and ignores that estimate, so a fit of such a window always looks better).
-    // Known defect, not fixed: a later window's refit can be applied over an exact model
-    // (its `before` is from rest, the fit also gets the free response), and over DDS the fits'
-    // timing decides which one comes last: in 2026-12-22's full runs 1.3x-52x (9.2e-6, 1.4e-5,
-    // 2.6e-5, 6.4e-5 mm against ~1e-6), which a 4x bound failed in 3 of 5 runs. The bound here
-    // is what this path holds today (100x); tests/core/online_learning_test.cpp, with the fits
-    // in step, holds 2x. Tighten it when the learner compares like with like.
-    EXPECT_LE(tracking["last_second_rms_error"].get<double>(), 100 * reference) << "axis " << a;
+    // last second; the core test runs the noisy cases with the fits in step). 2x the true
+    // plant's figure, as the brief asks: the first fit (from the stream's start) finds the
+    // plant, and later windows' fits, compared like with like (the current model with its
+    // free response fitted too), no longer replace it (1.0x in 7 runs on 2026-12-22; 1.3x-52x
+    // before that fix, when a later window's fit always looked better).
+    EXPECT_LE(tracking["last_second_rms_error"].get<double>(), 2 * reference) << "axis " << a;
     const double nominal = reference_last_second(a, "nominal_model");
     EXPECT_LT(tracking["last_second_rms_error"].get<double>(), 0.01 * nominal)
         << "axis " << a << ": not 100 times better than without learning";

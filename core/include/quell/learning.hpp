@@ -62,7 +62,8 @@ struct ModelRefinement {
   /// The cross-correlation's delay before the fit checked it: a model error looks like a delay
   /// to it, so `delay` keeps it only when the model fits the data clearly better with it.
   long correlated_delay_samples = 0;
-  PredictionError before;  ///< of the warm-start model
+  PredictionError before;  ///< of the warm-start model (its free response fitted too when
+                           ///< estimate_initial_state, as the refined model's is)
   PredictionError after;   ///< of `model`
   /// The measurement noise, estimated from the second differences of the residual (what the
   /// model misses is smooth, noise is not): LearningStep::noise_rms. Position units.

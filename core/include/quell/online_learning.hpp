@@ -27,8 +27,11 @@ struct OnlineLearningSettings {
   std::optional<long> delay_samples;
   long max_delay_samples = 200;  ///< search range of that estimate
   MeasuredQuantity quantity = MeasuredQuantity::kPosition;
-  double min_improvement = 0.05;  ///< propose when after.rms < (1 - this) * before.rms
-  int max_iterations = 60;        ///< Levenberg-Marquardt steps per fit
+  /// Propose when after.rms < (1 - this) * before.rms. 0: refine_modal_model's test decides (a
+  /// fit is proposed when it predicts its window better than the current model, both with the
+  /// window's initial state fitted, beyond what fitting noise explains).
+  double min_improvement = 0.0;
+  int max_iterations = 60;  ///< Levenberg-Marquardt steps per fit
 };
 
 /// Everything a fit needs, copied out of the learner (so it can run on another thread).
