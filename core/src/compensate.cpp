@@ -138,6 +138,8 @@ SolverStatus to_solver_status(QpStatus s) {
       return SolverStatus::kMaxIterations;
     case QpStatus::kIllConditioned:
       return SolverStatus::kIllConditioned;
+    case QpStatus::kCancelled:
+      return SolverStatus::kCancelled;
   }
   return SolverStatus::kIllConditioned;
 }
@@ -380,13 +382,14 @@ AxisSolve solve_axis(const CompensationJob& job, const AxisJob& axis, const Spli
         if (!solved)
           qp = solve_qp(factor, b, eq, limits,
                         {.max_iterations = std::max(QpSettings{}.max_iterations,
-                                                    4 * static_cast<int>(factor.size()))});
+                                                    4 * static_cast<int>(factor.size())),
+                         .keep_going = [&] { return !progress || progress(0.3); }});
       } else {
         qp.message = kRankDeficient;
       }
     } else {
       const NormalEquations ne = learning_normal_equations(plant, basis, terms, axis, u0, c, out);
-      qp = solve_qp(ne, eq, limits);
+      qp = solve_qp(ne, eq, limits, {.keep_going = [&] { return !progress || progress(0.0); }});
     }
     out.iterations = qp.iterations;
     out.status = to_solver_status(qp.status);

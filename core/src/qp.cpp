@@ -247,6 +247,10 @@ QpStatus QpWorkspace::solve(const NormalSolver& factor, const Eigen::VectorXd& b
     prepare(factor, a_);
     double u_new = 0;
     for (;;) {  // step 2 of the paper: move until `next` is satisfied, dropping blocking rows
+      if (settings.keep_going && !settings.keep_going()) {
+        message_ = "cancelled";
+        return QpStatus::kCancelled;
+      }
       if (++iterations_ > settings.max_iterations) {
         message_ = "limit solver reached " + std::to_string(settings.max_iterations) +
                    " iterations while enforcing " + oracle.describe(next);

@@ -63,6 +63,14 @@ add_executable(quell_bench_full_lookahead full_lookahead_scaling.cpp patent_meth
 quell_bench_reads_test_data(quell_bench_full_lookahead)
 target_include_directories(quell_bench_full_lookahead PRIVATE ${PROJECT_SOURCE_DIR}/core/src)
 
+# Cancel inside one axis's solve (issue 18): request to return, per long phase (goal <= 0.5 s).
+add_executable(quell_bench_cancel cancel_latency.cpp)
+quell_bench_reads_test_data(quell_bench_cancel)
+target_link_libraries(quell_bench_cancel PRIVATE Threads::Threads)
+if(QUELL_BUILD_TESTS)  # every phase comes back cancelled (the timing is the benchmark's)
+  add_test(NAME bench_cancel_smoke COMMAND quell_bench_cancel --samples 200001)
+endif()
+
 # A large slicer job (issue 17): ~20,000 moves stacked from the slicer disc; read_gcode and
 # plan_toolpath timed apart (goal: planning <= 1 s), the whole `quell compensate` job in samples/s.
 if(TARGET quell)

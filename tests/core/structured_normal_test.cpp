@@ -241,6 +241,32 @@ TEST(StructuredNormal, CancelStopsTheLimitSolve) {
   EXPECT_TRUE(r.axes.empty());
 }
 
+TEST(StructuredNormal, CancelStopsTheActiveSetSolve) {
+  // Output limits take the dual active set, one O(n q) step per row: a long job spends most
+  // of its time there, so cancel is asked before every step (here, three steps in).
+  for (const int dense_from : {1 << 30, 0}) {
+    CompensationJob job = seed_like_job(20001, 100);
+    const CompensationResult free = compensate_with(job, dense_from);
+    ASSERT_TRUE(free.succeeded()) << free.solver.message;
+    job.limits.output.velocity() = 0.8 * free.axes[0].metrics.command_peak.velocity;
+    const CompensationResult limited = compensate_with(job, dense_from);
+    ASSERT_TRUE(limited.succeeded()) << limited.solver.message;
+    ASSERT_GT(limited.solver.iterations, 10);  // the limit binds: many steps to cancel between
+    int& dense = detail::structured_min_control_points();
+    const int saved = dense;
+    dense = dense_from;
+    int steps = 0;
+    const CompensationResult r = compensate(job, [&](double f) {
+      // Calls after the factorization with the fraction unchanged: the active-set steps.
+      steps += f == 0.3 || (dense_from > 0 && f == 0.0) ? 1 : 0;
+      return steps < 4;
+    });
+    dense = saved;
+    EXPECT_EQ(r.solver.status, SolverStatus::kCancelled) << dense_from << r.solver.message;
+    EXPECT_TRUE(r.axes.empty());
+  }
+}
+
 TEST(StructuredNormal, LearningStepEqualsDense) {
   // A learning step (C2 learn_from) reads H three ways: b_e^T H^-1 b_e for the gain, the mean
   // of diag H for the regularization scale, and H + lambda s I for the step itself.

@@ -2,6 +2,7 @@
 // limits), solved by the dual active-set method of Goldfarb and Idnani (1983).
 #pragma once
 
+#include <functional>
 #include <span>
 #include <string>
 #include <vector>
@@ -38,11 +39,14 @@ class ConstraintOracle {
   virtual std::string describe(long id) const = 0;
 };
 
-enum class QpStatus { kOptimal, kInfeasible, kMaxIterations, kIllConditioned };
+enum class QpStatus { kOptimal, kInfeasible, kMaxIterations, kIllConditioned, kCancelled };
 
 struct QpSettings {
   int max_iterations = 5000;            ///< constraint additions and drops together
   double feasibility_tolerance = 1e-9;  ///< allowed violation relative to each limit
+  /// Asked before every iteration (one costs O(n q) at n unknowns and q active rows: long jobs
+  /// spend seconds here); false stops the solve with kCancelled.
+  std::function<bool()> keep_going;
 };
 
 struct QpResult {
