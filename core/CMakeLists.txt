@@ -10,6 +10,8 @@ add_library(quell_core
   src/limits_ipm.cpp
   src/qp.cpp
   src/limits.cpp
+  src/travel_limits.cpp
+  src/objective_inf.cpp
   src/band_search.cpp
   src/windowed.cpp
   src/streaming.cpp

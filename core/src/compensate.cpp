@@ -7,6 +7,7 @@
 
 #include "compare.hpp"
 #include "limits_ipm.hpp"
+#include "objective_inf.hpp"
 #include "quell/baselines.hpp"
 #include "quell/error.hpp"
 #include "quell/filter.hpp"
@@ -17,6 +18,7 @@
 #include "quell/metrics.hpp"
 #include "quell/qp.hpp"
 #include "structured_normal.hpp"
+#include "travel_limits.hpp"
 
 namespace quell {
 namespace {
@@ -234,8 +236,62 @@ std::optional<Eigen::VectorXd> structured_normal_equations(
   return b;
 }
 
-AxisSolve solve_axis(const CompensationJob& job, const AxisJob& axis, const Spline& spline,
-                     const SampledBasis& basis, const LinearSystem& plant,
+/// The max-error objective from the 2-norm solution p2 under the same limits (which proves
+/// them feasible); empty, with out's status and message set, when it fails.
+std::optional<Eigen::VectorXd> solve_max_error_axis(
+    const CompensationJob& job, const SampledBasis& basis, const LinearSystem& plant,
+    const std::vector<TrackingTerm>& terms, const EqualityConstraints& eq,
+    const detail::TravelLimitConstraints& travel, double u0, const Eigen::VectorXd& p2,
+    AxisSolve& out) {
+  // Dense filtered bases: the error's, and the output derivative limits' (estimate_memory).
+  std::vector<Eigen::MatrixXd> dense;
+  dense.reserve(4);
+  dense.push_back(filtered_basis_dense(plant, basis.N(0)));
+  detail::MaxErrorProblem problem;
+  problem.N_tilde = &dense.front();
+  problem.d = terms.front().target;
+  problem.eq = eq;
+  static const char* names[] = {"velocity", "acceleration", "jerk"};
+  char buf[160];
+  for (int r = 1; r <= kMaxTrackedDerivative; ++r) {
+    if (const auto& L = job.limits.command.by_order[r - 1]) {
+      std::snprintf(buf, sizeof buf, "limits.command.%s (%g)", names[r - 1], *L);
+      problem.limits.push_back({&basis.N(r), nullptr, -*L, *L, buf});
+    }
+    if (const auto& L = job.limits.output.by_order[r - 1]) {
+      dense.push_back(filtered_basis_dense(plant, basis.N(r)));
+      std::snprintf(buf, sizeof buf, "limits.output.%s (%g)", names[r - 1], *L);
+      problem.limits.push_back({nullptr, &dense.back(), -*L, *L, buf});
+    }
+  }
+  const auto travel_family = [&](const std::optional<TravelRange>& range, const BandedMatrix* Nb,
+                                 const Eigen::MatrixXd* Nd, const char* name) {
+    if (!range) return;
+    const auto shift = [&](const std::optional<double>& v) {
+      return v ? std::optional<double>(*v - u0) : std::nullopt;  // absolute -> deviation
+    };
+    problem.limits.push_back({Nb, Nd, shift(range->min), shift(range->max), name});
+  };
+  travel_family(travel.command(), &basis.N(0), nullptr, "limits.command.position");
+  travel_family(travel.output(), nullptr, &dense.front(), "limits.output.position");
+  NormalEquations l2;
+  if (job.objective.max_error_weight > 0) {
+    l2 = build_normal_equations(plant, terms);
+    problem.l2 = &l2;
+    problem.max_weight = job.objective.max_error_weight;
+  }
+  const detail::MaxErrorResult result = detail::solve_max_error(problem, p2);
+  out.iterations += result.iterations;
+  if (!result.converged) {
+    out.status = SolverStatus::kMaxIterations;
+    out.message = result.message;
+    return std::nullopt;
+  }
+  return result.p;
+}
+
+AxisSolve solve_axis(const CompensationJob& job, const AxisJob& axis, std::size_t axis_index,
+                     const Spline& spline, const SampledBasis& basis, const LinearSystem& plant,
                      const std::function<bool(double)>& progress) {
   const double ts = job.sample_time_s;
   AxisSolve out;
@@ -268,6 +324,10 @@ AxisSolve solve_axis(const CompensationJob& job, const AxisJob& axis, const Spli
     for (int order = 0; order < c; ++order, time_scale /= basis.duration_s)
       eq.Q.row(order).segment(start.first, spline.degree + 1) = start.ders.row(order) * time_scale;
   }
+  // Travel limits in absolute position, relative to the desired's own size (claim 4).
+  const double travel_scale = std::max(1e-300, max_abs(r.desired));
+  detail::TravelLimitConstraints travel(basis.N(0), plant, job.limits.command.travel(axis_index),
+                                        job.limits.output.travel(axis_index), u0, ts, travel_scale);
   Eigen::VectorXd p;  // p' = p - u0 1
   if (job.lookahead.mode == LookaheadMode::kLimited) {
     std::vector<WindowSignal> signals{{0, 1.0, std::nullopt}};
@@ -294,7 +354,7 @@ AxisSolve solve_axis(const CompensationJob& job, const AxisJob& axis, const Spli
       return out;
     }
     p = wr.p;
-  } else if (!job.limits.any()) {
+  } else if (!job.limits.any() && !travel.any()) {
     LeastSquaresSolution sol;
     if (use_structured(axis, terms, /*with_learning=*/true)) {
       std::optional<detail::StructuredNormal> factor;
@@ -338,7 +398,8 @@ AxisSolve solve_axis(const CompensationJob& job, const AxisJob& axis, const Spli
         return out;
       }
     }
-    KinematicLimitConstraints limits(basis, plant, job.limits, ts);
+    KinematicLimitConstraints kinematic(basis, plant, job.limits, ts);
+    detail::OracleUnion limits({&kinematic, &travel});
     QpResult qp;
     if (use_structured(axis, terms)) {
       detail::StructuredNormal factor(plant, terms,
@@ -352,7 +413,8 @@ AxisSolve solve_axis(const CompensationJob& job, const AxisJob& axis, const Spli
       if (factor.ok()) {
         const Eigen::VectorXd b = normal_right_hand_side(plant, terms);
         bool solved = false;
-        if (!job.limits.output.any() && factor.size() >= detail::ipm_min_control_points()) {
+        if (!job.limits.output.any() && !travel.any() &&
+            factor.size() >= detail::ipm_min_control_points()) {
           // Command limits touch one knot span per row: the interior-point method keeps the
           // stage form (O(n) per step); the dual active set needs O(n q) per active row.
           std::vector<detail::BandLimit> rows;
@@ -366,7 +428,7 @@ AxisSolve solve_axis(const CompensationJob& job, const AxisJob& axis, const Spli
             out.message = "cancelled";
             return out;
           }
-          if (ipm.converged && limits.worst_ratio(ipm.p) <= 1 + 1e-9) {
+          if (ipm.converged && kinematic.worst_ratio(ipm.p) <= 1 + 1e-9) {
             qp.status = QpStatus::kOptimal;
             qp.p = ipm.p;
             qp.iterations = ipm.iterations;
@@ -395,12 +457,18 @@ AxisSolve solve_axis(const CompensationJob& job, const AxisJob& axis, const Spli
       return out;
     }
     // The QP guarantees this; a command that breaks a limit must never leave the solver.
-    if (limits.worst_ratio(qp.p) > 1 + 1e-6) {
+    if (kinematic.worst_ratio(qp.p) > 1 + 1e-6 || travel.worst_excess(qp.p) > 1e-6 * travel_scale) {
       out.status = SolverStatus::kInfeasible;
       out.message = "internal check failed: a limit is exceeded after the limit solve";
       return out;
     }
     p = qp.p;
+  }
+  if (job.objective.uses_max_error()) {
+    const std::optional<Eigen::VectorXd> q =
+        solve_max_error_axis(job, basis, plant, terms, eq, travel, u0, p, out);
+    if (!q) return out;
+    p = *q;
   }
   out.status = SolverStatus::kOptimal;
   if (r.learning) {  // what the step changed in the model's prediction
@@ -465,6 +533,55 @@ ContourMetrics contour_metrics(const std::vector<AxisResult>& axes) {
       contour_errors_batch(path, {&compensated, &uncompensated});
   const Eigen::VectorXd &e = errors[0], &eu = errors[1];
   return {rms(e), max_abs(e), rms(eu), max_abs(eu)};
+}
+
+/// Travel ranges: one for every axis or one per axis, finite, min < max; full look-ahead only
+/// (the windows of limited look-ahead have no row for them).
+void validate_travel(const DerivativeLimits& limits, const std::string& at,
+                     const CompensationJob& job) {
+  if (limits.position.empty()) return;
+  if (limits.position.size() != 1 && limits.position.size() != job.axes.size())
+    throw InvalidInput(at, "gives " + std::to_string(limits.position.size()) +
+                               " ranges; give one for every axis or one per axis (" +
+                               std::to_string(job.axes.size()) + ")");
+  if (job.lookahead.mode != LookaheadMode::kFull)
+    throw InvalidInput(at, "travel limits need full look-ahead (lookahead.mode \"full\")");
+  for (std::size_t i = 0; i < limits.position.size(); ++i) {
+    const TravelRange& range = limits.position[i];
+    const std::string field = limits.position.size() == 1 ? at : indexed(at, i);
+    if (range.min && !std::isfinite(*range.min))
+      throw InvalidInput(field + ".min", "must be a finite number or null");
+    if (range.max && !std::isfinite(*range.max))
+      throw InvalidInput(field + ".max", "must be a finite number or null");
+    if (range.min && range.max && !(*range.min < *range.max))
+      throw InvalidInput(field, "min (" + std::to_string(*range.min) + ") must be below max (" +
+                                    std::to_string(*range.max) + ")");
+  }
+}
+
+void validate_objective(const CompensationJob& job) {
+  const Objective& o = job.objective;
+  if (!std::isfinite(o.max_error_weight) || o.max_error_weight < 0)
+    throw InvalidInput("objective.max_error_weight", "must be a finite number >= 0");
+  if (o.norm == ErrorNorm::kInf && o.max_error_weight > 0)
+    throw InvalidInput("objective.max_error_weight",
+                       "applies to norm 2 only (norm \"inf\" is the max error alone)");
+  if (!o.uses_max_error()) return;
+  const std::string field =
+      o.norm == ErrorNorm::kInf ? "objective.norm" : "objective.max_error_weight";
+  // Every sample's error is a row: a window cannot know the error it does not see.
+  if (job.lookahead.mode != LookaheadMode::kFull)
+    throw InvalidInput(field,
+                       "the max-error objective needs full look-ahead (lookahead.mode "
+                       "\"full\")");
+  for (std::size_t i = 0; i < job.axes.size(); ++i)
+    if (job.axes[i].learning)
+      throw InvalidInput(field, "the max-error objective does not take a learning step (" +
+                                    indexed("axes", i) + ".learning)");
+  if (o.norm == ErrorNorm::kInf && highest_weighted_order(job) > 0)
+    throw InvalidInput("tracking_weights",
+                       "apply to the 2-norm objective; norm \"inf\" minimizes the position "
+                       "error alone");
 }
 
 void validate_learning(const LearningStep& step, const CompensationJob& job, const Spline& spline,
@@ -558,6 +675,9 @@ void validate(const CompensationJob& job) {
     validate_limit(job.limits.command.by_order[r], std::string("limits.command.") + names[r]);
     validate_limit(job.limits.output.by_order[r], std::string("limits.output.") + names[r]);
   }
+  validate_travel(job.limits.command, "limits.command.position", job);
+  validate_travel(job.limits.output, "limits.output.position", job);
+  validate_objective(job);
   for (std::size_t i = 0; i < job.compare.size(); ++i) {
     const std::string& name = job.compare[i];
     const std::string at = indexed("compare", i);
@@ -619,9 +739,17 @@ MemoryEstimate estimate_memory(const CompensationJob& job) {
                      std::any_of(job.axes.begin(), job.axes.end(),
                                  [](const AxisJob& axis) { return axis.learning.has_value(); });
   const double normal = dense ? 3 * 8 * n * n : 0;
+  // The max-error objective holds N~ dense (E x n), its transient copy of N, one G N_r per
+  // output derivative limit and a working set of at most 2 (E + 1) rows (objective_inf.cpp).
+  double max_error = 0;
+  if (job.objective.uses_max_error()) {
+    int output_limits = 0;
+    for (const auto& limit : job.limits.output.by_order) output_limits += limit ? 1 : 0;
+    max_error = 8.0 * samples * (n + 1) * (4 + output_limits) + 3 * 8 * n * n;
+  }
   // Every axis has as many samples: the field is what makes them many.
-  MemoryEstimate estimate{basis + axes * per_axis + normal, "axes[0].desired"};
-  if (normal > basis + axes * per_axis) {
+  MemoryEstimate estimate{basis + axes * per_axis + normal + max_error, "axes[0].desired"};
+  if (normal + max_error > basis + axes * per_axis) {
     estimate.field = "spline.control_points";
   } else if (settle_samples(job) > job.axes.front().desired.size()) {
     estimate.field = "settle_s";
@@ -652,7 +780,7 @@ CompensationResult compensate(const CompensationJob& job, const ProgressCallback
       break;
     }
     const LinearSystem plant = discretize_zoh(to_state_space(axis.plant), job.sample_time_s);
-    AxisSolve s = solve_axis(job, axis, spline, basis, plant, axis_progress);
+    AxisSolve s = solve_axis(job, axis, a, spline, basis, plant, axis_progress);
     out.solver.condition_estimate = std::min(out.solver.condition_estimate, s.rcond);
     out.solver.iterations += s.iterations;
     if (s.status != SolverStatus::kOptimal) {

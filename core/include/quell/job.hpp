@@ -16,21 +16,51 @@
 
 namespace quell {
 
+/// Travel of one axis in absolute position units (not deviations from x_d(0)); a missing side
+/// is unlimited. C2 "limits.command.position" / "limits.output.position".
+struct TravelRange {
+  std::optional<double> min;
+  std::optional<double> max;
+};
+
 /// Limits on velocity, acceleration, jerk (index r - 1); empty means unlimited.
 struct DerivativeLimits {
   std::array<std::optional<double>, 3> by_order;  ///< L_1 (units/s), L_2 (/s^2), L_3 (/s^3)
+  /// Travel limits at every sample (claim 4): empty for none, one range for every axis, or one
+  /// per axis in the order of CompensationJob::axes. Full look-ahead only.
+  std::vector<TravelRange> position;
 
   std::optional<double>& velocity() { return by_order[0]; }
   std::optional<double>& acceleration() { return by_order[1]; }
   std::optional<double>& jerk() { return by_order[2]; }
   bool any() const { return by_order[0] || by_order[1] || by_order[2]; }
+  /// The travel of axis `axis`, if any.
+  std::optional<TravelRange> travel(std::size_t axis) const {
+    if (position.empty()) return std::nullopt;
+    return position.size() == 1 ? position.front() : position.at(axis);
+  }
 };
 
 /// Eq. 8 and the note after it: |N_r p| <= L_r on the command, |N~_r p| <= L_r on the output.
 struct Limits {
   DerivativeLimits command;
   DerivativeLimits output;
+  /// Derivative limits only; travel limits are DerivativeLimits::position.
   bool any() const { return command.any() || output.any(); }
+  bool any_position() const { return !command.position.empty() || !output.position.empty(); }
+};
+
+/// Which norm of the position tracking error e = x_d - y over the samples is minimized
+/// (C2 "objective"). kTwo is Eq. 8 (with the Eq. 13 derivative terms); kInf minimizes
+/// max_k |e_k| (claim 9) as the linear program min t s.t. -t <= e_k <= t.
+enum class ErrorNorm { kTwo, kInf };
+
+struct Objective {
+  ErrorNorm norm = ErrorNorm::kTwo;
+  /// kTwo only: w of the mix  (1/(E+1)) ||e||^2 + w max_k e_k^2  (both position units^2), 0
+  /// for the plain 2-norm; large w approaches kInf.
+  double max_error_weight = 0;
+  bool uses_max_error() const { return norm == ErrorNorm::kInf || max_error_weight > 0; }
 };
 
 enum class LookaheadMode { kFull, kLimited };
@@ -55,6 +85,7 @@ struct CompensationJob {
   std::vector<AxisJob> axes;    ///< one plant per axis
   SplineSpec spline;            ///< C2 "spline"
   Limits limits;                ///< C2 "limits"
+  Objective objective;          ///< C2 "objective"
   int initial_derivatives = 2;  ///< command derivatives 0..k at t=0 equal the desired's; -1: none
   std::array<double, 3> tracking_weights{0, 0, 0};  ///< alpha_1..alpha_3 of Eq. 13, s^r
   double settle_s = 0;  ///< hold at the last desired value after the move, s; the spline gets
