@@ -393,6 +393,51 @@ TEST(JobCodec, LimitMustBePositive) {
   expect_job_invalid(document, "limits.command.velocity", "must be > 0, got -100");
 }
 
+TEST(JobCodec, TravelLimitsForEveryAxisOrPerAxis) {
+  json document = valid_job();
+  document["limits"] = {{"command", {{"position", {{"min", -5}, {"max", 5.5}}}}},
+                        {"output", {{"position", json::array({{{"max", 2}}})}}}};
+  const CompensationJob job = job_from_json(document, kNoPlants);
+  ASSERT_EQ(job.limits.command.position.size(), 1u);
+  EXPECT_EQ(job.limits.command.position[0].min, -5.0);
+  EXPECT_EQ(job.limits.command.position[0].max, 5.5);
+  ASSERT_EQ(job.limits.output.position.size(), 1u);
+  EXPECT_FALSE(job.limits.output.position[0].min);
+  EXPECT_EQ(job.limits.output.position[0].max, 2.0);
+}
+
+TEST(JobCodec, TravelLimitKeysAndOrderAreChecked) {
+  json document = valid_job();
+  document["limits"] = {{"command", {{"position", {{"maximum", 5}}}}}};
+  expect_job_invalid(document, "limits.command.position.maximum", "allowed fields: min, max");
+  document["limits"] = {{"command", {{"position", {{"min", 5}, {"max", 1}}}}}};
+  expect_invalid([&] { job_from_json(document, kNoPlants); }, "limits.command.position",
+                 "must be below max");
+  document["limits"] = {{"output", {{"position", json::array({{{"max", 1}}, {{"max", 2}}})}}}};
+  expect_invalid([&] { job_from_json(document, kNoPlants); }, "limits.output.position",
+                 "one for every axis or one per axis (1)");
+}
+
+TEST(JobCodec, ObjectiveNormIsReadAndChecked) {
+  json document = valid_job();
+  EXPECT_EQ(job_from_json(document, kNoPlants).objective.norm, ErrorNorm::kTwo);
+  document["objective"] = {{"norm", "inf"}};
+  EXPECT_EQ(job_from_json(document, kNoPlants).objective.norm, ErrorNorm::kInf);
+  document["objective"] = {{"norm", 2}, {"max_error_weight", 0.5}};
+  const CompensationJob mix = job_from_json(document, kNoPlants);
+  EXPECT_EQ(mix.objective.norm, ErrorNorm::kTwo);
+  EXPECT_EQ(mix.objective.max_error_weight, 0.5);
+  document["objective"] = {{"norm", 1}};
+  expect_job_invalid(document, "objective.norm", "unknown norm 1 (allowed: 2, \"inf\")");
+  document["objective"] = {{"norm", "inf"}, {"max_error_weight", 1}};
+  expect_invalid([&] { job_from_json(document, kNoPlants); }, "objective.max_error_weight",
+                 "applies to norm 2 only");
+  document["objective"] = {{"norm", "inf"}};
+  document["lookahead"] = {{"mode", "limited"}, {"window_samples", 100}, {"commit_samples", 20}};
+  expect_invalid([&] { job_from_json(document, kNoPlants); }, "objective.norm",
+                 "needs full look-ahead");
+}
+
 TEST(JobCodec, LimitMustBeANumberOrNull) {
   json document = valid_job();
   document["limits"] = {{"output", {{"acceleration", "8000"}}}};

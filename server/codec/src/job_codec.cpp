@@ -131,6 +131,9 @@ void check_problem_size(const JsonNode& root, const CompensationJob& job) {
 void read_job_options(const JsonNode& root, CompensationJob& result) {
   if (const auto spline = root.optional("spline")) result.spline = detail::read_spline(*spline);
   if (const auto limits = root.optional("limits")) result.limits = detail::read_limits(*limits);
+  if (const auto objective = root.optional("objective")) {
+    result.objective = detail::read_objective(*objective);
+  }
   if (const auto initial = root.optional("initial_conditions")) {
     result.initial_derivatives = detail::read_initial_conditions(*initial);
   }
@@ -157,7 +160,7 @@ CompensationJob read_job(const json& job, const VersionedPlantResolver& resolve)
   if (is_toolpath_job(job)) return read_toolpath_job(job, resolve).job;
   const JsonNode root(job, "");
   root.expect_object({"sample_time_s", "axes", "spline", "limits", "initial_conditions",
-                      "tracking_weights", "settle_s", "lookahead", "compare"});
+                      "tracking_weights", "settle_s", "lookahead", "compare", "objective"});
   CompensationJob result;
   result.sample_time_s = root.required("sample_time_s").positive_number();
   result.axes = read_axes(root.required("axes"), resolve);

@@ -10,14 +10,33 @@ namespace {
 
 constexpr std::array<const char*, 3> kDerivativeNames{"velocity", "acceleration", "jerk"};
 
+TravelRange read_travel_range(const JsonNode& node) {
+  node.expect_object({"min", "max"});
+  TravelRange range;
+  if (const auto min = node.optional("min")) range.min = min->number();
+  if (const auto max = node.optional("max")) range.max = max->number();
+  return range;
+}
+
+/// {"min": .., "max": ..} for every axis, or an array of them, one per axis (core checks the
+/// count against the axes and min < max).
+std::vector<TravelRange> read_travel(const JsonNode& node) {
+  if (!node.value().is_array()) return {read_travel_range(node)};
+  const std::size_t count = node.expect_array(kMaxAxes);
+  std::vector<TravelRange> ranges;
+  for (std::size_t i = 0; i < count; ++i) ranges.push_back(read_travel_range(node.element(i)));
+  return ranges;
+}
+
 DerivativeLimits read_derivative_limits(const JsonNode& node) {
-  node.expect_object({"velocity", "acceleration", "jerk"});
+  node.expect_object({"velocity", "acceleration", "jerk", "position"});
   DerivativeLimits limits;
   for (std::size_t r = 0; r < kDerivativeNames.size(); ++r) {
     if (const auto value = node.optional(kDerivativeNames[r])) {
       limits.by_order[r] = value->positive_number();
     }
   }
+  if (const auto position = node.optional("position")) limits.position = read_travel(*position);
   return limits;
 }
 
@@ -63,6 +82,26 @@ Limits read_limits(const JsonNode& limits) {
   }
   if (const auto output = limits.optional("output")) {
     result.output = read_derivative_limits(*output);
+  }
+  return result;
+}
+
+Objective read_objective(const JsonNode& objective) {
+  objective.expect_object({"norm", "max_error_weight"});
+  Objective result;
+  if (const auto norm = objective.optional("norm")) {
+    const nlohmann::json& v = norm->value();
+    if (v.is_string() && v.get<std::string>() == "inf") {
+      result.norm = ErrorNorm::kInf;
+    } else if ((v.is_number() && v.get<double>() == 2) ||
+               (v.is_string() && v.get<std::string>() == "2")) {
+      result.norm = ErrorNorm::kTwo;
+    } else {
+      norm->fail("unknown norm " + v.dump() + " (allowed: 2, \"inf\")");
+    }
+  }
+  if (const auto weight = objective.optional("max_error_weight")) {
+    result.max_error_weight = weight->non_negative_number();
   }
   return result;
 }

@@ -17,6 +17,9 @@ SplineSpec read_spline(const JsonNode& spline);
 Limits read_limits(const JsonNode& limits);
 
 /// C2 "initial_conditions": {derivatives: k}, k = -1 for none.
+/// C2 "objective": {"norm": 2 | "inf", "max_error_weight": w}.
+Objective read_objective(const JsonNode& objective);
+
 int read_initial_conditions(const JsonNode& initial_conditions);
 
 /// C2 "tracking_weights": {velocity, acceleration, jerk}, each >= 0.

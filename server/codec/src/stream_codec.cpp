@@ -48,7 +48,14 @@ StreamSettings stream_settings_from_json(const nlohmann::json& options, double s
     settings.window_samples = read.window_samples;
     settings.commit_samples = read.commit_samples;
   }
-  if (const auto limits = node.optional("limits")) settings.limits = detail::read_limits(*limits);
+  if (const auto limits = node.optional("limits")) {
+    settings.limits = detail::read_limits(*limits);
+    // A stream is limited look-ahead: its windows have no travel rows.
+    for (const char* side : {"command", "output"})
+      if (const auto s = limits->optional(side))
+        if (const auto position = s->optional("position"))
+          position->fail("travel limits need full look-ahead; a stream cannot take them");
+  }
   if (const auto initial = node.optional("initial_conditions")) {
     settings.initial_derivatives = detail::read_initial_conditions(*initial);
   }

@@ -103,8 +103,8 @@ ToolpathJob read_toolpath_job(const json& body, const VersionedPlantResolver& re
         "with machine, not both");
   }
   root.expect_object({"toolpath", "machine", "sample_time_s", "spline", "limits",
-                      "initial_conditions", "tracking_weights", "settle_s", "lookahead",
-                      "compare"});
+                      "initial_conditions", "tracking_weights", "settle_s", "lookahead", "compare",
+                      "objective"});
   const detail::Machine machine = detail::read_machine(root.required("machine"), resolve);
   ToolpathJob result;
   for (const detail::MachineAxis& axis : machine.axes) {
