@@ -13,6 +13,10 @@ function(quell_bench_reads_test_data target)
 endfunction()
 add_executable(quell_bench_core bench_core.cpp)
 target_link_libraries(quell_bench_core PRIVATE quell::core benchmark::benchmark quell_warnings)
+# The max-error objective and travel limits against the plain 2-norm solve (issue 21).
+add_executable(quell_bench_objective bench_objective.cpp)
+target_link_libraries(quell_bench_objective PRIVATE benchmark::benchmark)
+quell_bench_reads_test_data(quell_bench_objective)
 add_executable(quell_bench_stream bench_stream.cpp)
 target_link_libraries(quell_bench_stream PRIVATE quell::core benchmark::benchmark quell_warnings)
 

@@ -4,7 +4,8 @@
 //   C1 is stored (201); C1-refused gets exactly C1-refused-response;
 //   C2 is queued (202) and succeeds, and its result has every key of C3 with the same type
 //   and the same numbers (to the 4 significant digits printed; arrays as far as shown);
-//   C2-refused gets exactly C2-refused-response; C7 posted to the C2 job gives C7-response.
+//   C2-objective succeeds with its command inside its travel; C2-refused gets exactly
+//   C2-refused-response; C7 posted to the C2 job gives C7-response.
 // Ids, times and solve_ms differ from run to run and are not compared.
 //
 //   node tests/docs/proto_examples.mjs QUELL REPO_ROOT
@@ -20,7 +21,8 @@ const examples = {};
 for (const m of page.matchAll(/<!-- example: ([\w-]+) -->\n```json\n([\s\S]*?)\n```/g)) {
   examples[m[1]] = JSON.parse(m[2]);
 }
-for (const name of ['C1', 'C1-refused', 'C1-refused-response', 'C2', 'C2-refused',
+for (const name of ['C1', 'C1-refused', 'C1-refused-response', 'C2', 'C2-objective',
+  'C2-refused',
   'C2-refused-response', 'C3', 'C7', 'C7-response']) {
   assert.ok(examples[name], `proto/README.md has no example ${name}`);
 }
@@ -91,6 +93,21 @@ try {
   const result = await call('GET', `/jobs/${job.body.id}/result`);
   assert.equal(result.status, 200);
   matches(examples.C3, result.body, 'C3');
+
+  // The max-error objective inside a travel: succeeds, and the command keeps to the travel.
+  const objective = await call('POST', '/jobs', examples['C2-objective']);
+  assert.equal(objective.status, 202, JSON.stringify(objective.body));
+  let objectiveStatus = objective.body.status;
+  for (let i = 0; i < 300 && !['succeeded', 'failed', 'cancelled'].includes(objectiveStatus); ++i) {
+    await new Promise((r) => setTimeout(r, 100));
+    objectiveStatus = (await call('GET', `/jobs/${objective.body.id}`)).body.status;
+  }
+  assert.equal(objectiveStatus, 'succeeded');
+  const travel = examples['C2-objective'].limits.command.position;
+  const objectiveResult = await call('GET', `/jobs/${objective.body.id}/result`);
+  for (const v of objectiveResult.body.axes[0].command) {
+    assert.ok(v >= travel.min - 1e-9 && v <= travel.max + 1e-9, `command ${v} leaves the travel`);
+  }
 
   const refusedJob = await call('POST', '/jobs', examples['C2-refused']);
   assert.equal(refusedJob.status, 400);

@@ -1,0 +1,101 @@
+// The max-error objective and travel limits (issue 21, claims 9 and 4) through the real server:
+// the C2 fields reach the solver, the result matches the independent LP of
+// tests/reference/norm_reference.py, and refusals name the field or the sample.
+#include <fstream>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "server_process.hpp"
+
+namespace quell::testing {
+namespace {
+
+using nlohmann::json;
+using ::testing::HasSubstr;
+
+json read_file_json(const std::string& path) {
+  std::ifstream in(path);
+  EXPECT_TRUE(in) << path;
+  return json::parse(in);
+}
+
+class ObjectiveApiTest : public ::testing::Test {
+ protected:
+  TempDir dir_;
+};
+
+TEST_F(ObjectiveApiTest, SeedJobWithNormInfMatchesLinprog) {
+  ServerProcess server(dir_.path() / "data");
+  ASSERT_TRUE(server.started()) << server.banner();
+  json job = read_file_json(std::string(QUELL_TEST_DATA_DIR) + "/seed_butterfly_job.json");
+  const json ref = read_file_json(std::string(QUELL_TEST_DATA_DIR) +
+                                  "/../reference/norm_reference.json")["seed_butterfly"];
+  job["objective"] = {{"norm", "inf"}};
+  const auto accepted = server.post("/api/v1/jobs", job.dump());
+  ASSERT_EQ(accepted.status, 202) << accepted.body;
+  const std::string id = json::parse(accepted.body)["id"];
+  ASSERT_EQ(server.wait_for_job(id).value("status", ""), "succeeded");
+  const json result = json::parse(server.get("/api/v1/jobs/" + id + "/result").body);
+  for (std::size_t a = 0; a < 2; ++a) {
+    const double lp = ref["axes"][a]["max_error"];
+    EXPECT_NEAR(result["axes"][a]["metrics"]["max_error"].get<double>(), lp, 1e-6 * lp);
+  }
+}
+
+TEST_F(ObjectiveApiTest, TravelBelowTheStartFailsInfeasibleNamingTheSample) {
+  ServerProcess server(dir_.path() / "data");
+  ASSERT_TRUE(server.started()) << server.banner();
+  json job = tiny_job();
+  const double start = job["axes"][0]["desired"][0];
+  job["limits"] = {{"command", {{"position", {{"max", start - 0.5}}}}}};
+  const auto accepted = server.post("/api/v1/jobs", job.dump());
+  ASSERT_EQ(accepted.status, 202) << accepted.body;
+  const std::string id = json::parse(accepted.body)["id"];
+  EXPECT_EQ(server.wait_for_job(id).value("status", ""), "failed");
+  const json result = json::parse(server.get("/api/v1/jobs/" + id + "/result").body);
+  EXPECT_EQ(result["solver"]["status"], "infeasible");
+  EXPECT_THAT(result["solver"].value("message", ""), HasSubstr("limits.command.position.max"));
+  EXPECT_THAT(result["solver"].value("message", ""), HasSubstr("(sample "));
+}
+
+TEST_F(ObjectiveApiTest, TravelLimitHoldsOnTheCommand) {
+  ServerProcess server(dir_.path() / "data");
+  ASSERT_TRUE(server.started()) << server.banner();
+  json job = tiny_job();
+  const auto free = server.post("/api/v1/jobs", job.dump());
+  ASSERT_EQ(free.status, 202) << free.body;
+  const std::string free_id = json::parse(free.body)["id"];
+  ASSERT_EQ(server.wait_for_job(free_id).value("status", ""), "succeeded");
+  const json unconstrained = json::parse(server.get("/api/v1/jobs/" + free_id + "/result").body);
+  double top = -1e300, bottom = 1e300;
+  for (const json& v : unconstrained["axes"][0]["command"]) {
+    top = std::max(top, v.get<double>());
+    bottom = std::min(bottom, v.get<double>());
+  }
+  const double max = top - 0.02 * (top - bottom);  // the free command leaves this travel
+  job["limits"] = {{"command", {{"position", json::array({{{"max", max}}})}}}};
+  job["objective"] = {{"norm", "inf"}};
+  const auto accepted = server.post("/api/v1/jobs", job.dump());
+  ASSERT_EQ(accepted.status, 202) << accepted.body;
+  const std::string id = json::parse(accepted.body)["id"];
+  ASSERT_EQ(server.wait_for_job(id).value("status", ""), "succeeded");
+  const json result = json::parse(server.get("/api/v1/jobs/" + id + "/result").body);
+  for (const json& v : result["axes"][0]["command"]) EXPECT_LE(v.get<double>(), max + 1e-9);
+}
+
+TEST_F(ObjectiveApiTest, NormInfWithLimitedLookaheadIsRefusedWithTheField) {
+  ServerProcess server(dir_.path() / "data");
+  ASSERT_TRUE(server.started()) << server.banner();
+  json job = tiny_job();
+  job["objective"] = {{"norm", "inf"}};
+  job["lookahead"] = {{"mode", "limited"}, {"window_samples", 100}, {"commit_samples", 20}};
+  const auto refused = server.post("/api/v1/jobs", job.dump());
+  EXPECT_EQ(refused.status, 400);
+  const json body = json::parse(refused.body);
+  EXPECT_EQ(body["error"]["field"], "objective.norm");
+  EXPECT_THAT(body["error"].value("message", ""), HasSubstr("needs full look-ahead"));
+}
+
+}  // namespace
+}  // namespace quell::testing
