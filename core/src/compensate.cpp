@@ -739,13 +739,20 @@ MemoryEstimate estimate_memory(const CompensationJob& job) {
                      std::any_of(job.axes.begin(), job.axes.end(),
                                  [](const AxisJob& axis) { return axis.learning.has_value(); });
   const double normal = dense ? 3 * 8 * n * n : 0;
-  // The max-error objective holds N~ dense (E x n), its transient copy of N, one G N_r per
-  // output derivative limit and a working set of at most 2 (E + 1) rows (objective_inf.cpp).
+  // The max-error objective holds N~ dense (E x n), a transient dense N, one G N_r per output
+  // derivative limit, and a working set (rows and their null-space images) that can grow to
+  // every row: 2 (E + 1) per row family (the error and each limit; objective_inf.cpp).
   double max_error = 0;
   if (job.objective.uses_max_error()) {
-    int output_limits = 0;
-    for (const auto& limit : job.limits.output.by_order) output_limits += limit ? 1 : 0;
-    max_error = 8.0 * samples * (n + 1) * (4 + output_limits) + 3 * 8 * n * n;
+    int output_limits = 0, families = 1;
+    for (int r = 0; r < 3; ++r) {
+      output_limits += job.limits.output.by_order[r] ? 1 : 0;
+      families +=
+          (job.limits.output.by_order[r] ? 1 : 0) + (job.limits.command.by_order[r] ? 1 : 0);
+    }
+    families += (job.limits.command.position.empty() ? 0 : 1) +
+                (job.limits.output.position.empty() ? 0 : 1);
+    max_error = 8.0 * samples * (n + 1) * (2 + output_limits + 4 * families) + 3 * 8 * n * n;
   }
   // Every axis has as many samples: the field is what makes them many.
   MemoryEstimate estimate{basis + axes * per_axis + normal + max_error, "axes[0].desired"};

@@ -232,10 +232,6 @@ MaxErrorResult solve_max_error(const MaxErrorProblem& pr, const Eigen::VectorXd&
       }
     }
     if (work.size() == before) break;
-    if (work.size() > static_cast<std::size_t>(2 * rows)) {  // the bound estimate_memory counts
-      out.message = "the max-error working set outgrew 2 (E + 1) rows";
-      return out;
-    }
   }
   if (out.rounds > kMaxRounds) {
     out.message =
