@@ -11,9 +11,12 @@
 namespace quell::detail {
 namespace {
 
-constexpr int kMaxRounds = 40;
+constexpr int kMaxRounds = 100;
 constexpr int kMaxIterations = 120;
-constexpr double kTolerance = 1e-11;    // residuals and gap, in units of sigma
+constexpr double kTolerance = 1e-11;    // primal residual and gap, in units of sigma
+// Dual residual: near the optimum D = lambda / s spans 40 decades and the Newton solve loses
+// digits, so it floors near 1e-9; its effect on the objective is |r_d . y| ~ 1e-8 sigma.
+constexpr double kDualTolerance = 1e-8;
 constexpr double kAddTolerance = 1e-9;  // a row outside the working set violated by more joins
 constexpr double kStepToBoundary = 0.99;
 
@@ -84,7 +87,7 @@ bool interior_point(const Eigen::MatrixXd& P, const Eigen::VectorXd& c, const Ei
     const Eigen::VectorXd r_p = G * y + s - h;
     const double gap = s.dot(l);
     if (r_p.lpNorm<Eigen::Infinity>() <= kTolerance * h_scale &&
-        r_d.lpNorm<Eigen::Infinity>() <= kTolerance * c_scale && gap <= kTolerance)
+        r_d.lpNorm<Eigen::Infinity>() <= kDualTolerance * c_scale && gap <= kTolerance)
       return true;
     const Eigen::VectorXd D = l.cwiseQuotient(s);
     Gs = G.array().colwise() * D.cwiseSqrt().array();
@@ -161,29 +164,35 @@ MaxErrorResult solve_max_error(const MaxErrorProblem& pr, const Eigen::VectorXd&
   }
   const Eigen::VectorXd c_r = Z.transpose() * cost;
 
-  // Working set: both sides of the samples where the start's error is large and of a grid;
-  // limit rows with little slack at the start.
+  // Working set: both sides of a grid of samples; the peaks of the start's error and the limit
+  // rows with little slack at the start. Only local peaks join (here and in the rounds): the
+  // rows beside a peak are nearly the same row, and the next round adds them if they bind.
   std::vector<std::vector<char>> in(2 * families, std::vector<char>(rows, 0));
   std::vector<Row> work;
   const auto add = [&](int f, bool upper, long k) {
     char& flag = in[2 * f + (upper ? 0 : 1)][k];
     if (!flag) flag = 1, work.push_back({f, upper, k});
   };
-  const long grid = 4 * N;
+  // Rows of (f, upper) whose excess (row value - bound) is above `threshold` at a local peak.
+  const auto add_peaks = [&](int f, bool upper, const Eigen::VectorXd& excess, double threshold) {
+    for (long k = 0; k < rows; ++k)
+      if (excess(k) > threshold && (k == 0 || excess(k) >= excess(k - 1)) &&
+          (k + 1 == rows || excess(k) >= excess(k + 1)))
+        add(f, upper, k);
+  };
+  const long grid = std::min<long>(4 * N, rows - 1);
   for (long i = 0; i <= grid; ++i) {
     const long k = std::lround(double(i) * double(rows - 1) / double(grid));
     add(0, true, k), add(0, false, k);
   }
-  for (long k = 0; k < rows; ++k)
-    if (std::abs(e2(k)) >= 0.5 * sigma) add(0, true, k), add(0, false, k);
+  add_peaks(0, true, -e2, 0.5 * sigma);  // upper row: N~ p' - t <= d, i.e. -e <= t
+  add_peaks(0, false, e2, 0.5 * sigma);
   for (int f = 1; f < families; ++f) {
     const RowFamily& fam = pr.limits[f - 1];
     const Eigen::VectorXd v = family_values(pr, f, start);
     const double near = 0.05 * family_scale(pr, f, sigma);
-    for (long k = 0; k < rows; ++k) {
-      if (fam.hi && *fam.hi - v(k) <= near) add(f, true, k);
-      if (fam.lo && v(k) - *fam.lo <= near) add(f, false, k);
-    }
+    if (fam.hi) add_peaks(f, true, v.array() - *fam.hi, -near);
+    if (fam.lo) add_peaks(f, false, *fam.lo - v.array(), -near);
   }
 
   Eigen::VectorXd x = x2, y;
@@ -219,17 +228,13 @@ MaxErrorResult solve_max_error(const MaxErrorProblem& pr, const Eigen::VectorXd&
       const Eigen::VectorXd v = family_values(pr, f, p);
       const double tol = kAddTolerance * family_scale(pr, f, sigma);
       if (f == 0) {
-        for (long k = 0; k < rows; ++k) {
-          if (v(k) - x(n) - pr.d(k) > tol) add(0, true, k);
-          if (pr.d(k) - v(k) - x(n) > tol) add(0, false, k);
-        }
+        add_peaks(0, true, v - pr.d - Eigen::VectorXd::Constant(rows, x(n)), tol);
+        add_peaks(0, false, pr.d - v - Eigen::VectorXd::Constant(rows, x(n)), tol);
         continue;
       }
       const RowFamily& fam = pr.limits[f - 1];
-      for (long k = 0; k < rows; ++k) {
-        if (fam.hi && v(k) - *fam.hi > tol) add(f, true, k);
-        if (fam.lo && *fam.lo - v(k) > tol) add(f, false, k);
-      }
+      if (fam.hi) add_peaks(f, true, v.array() - *fam.hi, tol);
+      if (fam.lo) add_peaks(f, false, *fam.lo - v.array(), tol);
     }
     if (work.size() == before) break;
   }
