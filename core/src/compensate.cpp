@@ -241,11 +241,11 @@ std::optional<Eigen::VectorXd> structured_normal_equations(
 std::optional<Eigen::VectorXd> solve_max_error_axis(
     const CompensationJob& job, const SampledBasis& basis, const LinearSystem& plant,
     const std::vector<TrackingTerm>& terms, const EqualityConstraints& eq,
-    const detail::TravelLimitConstraints& travel, double u0, const Eigen::VectorXd& p2,
-    AxisSolve& out) {
+    const detail::TravelLimitConstraints& travel, double travel_scale, double u0,
+    const Eigen::VectorXd& p2, AxisSolve& out) {
   // Dense filtered bases: the error's, and the output derivative limits' (estimate_memory).
   std::vector<Eigen::MatrixXd> dense;
-  dense.reserve(4);
+  dense.reserve(4);  // at most N~ and three G N_r; the row families point into it
   dense.push_back(filtered_basis_dense(plant, basis.N(0)));
   detail::MaxErrorProblem problem;
   problem.N_tilde = &dense.front();
@@ -285,6 +285,15 @@ std::optional<Eigen::VectorXd> solve_max_error_axis(
   if (!result.converged) {
     out.status = SolverStatus::kMaxIterations;
     out.message = result.message;
+    return std::nullopt;
+  }
+  // As after the QP: a command that breaks a limit must never leave the solver.
+  const bool kinematic_ok =
+      !job.limits.any() || KinematicLimitConstraints(basis, plant, job.limits, job.sample_time_s)
+                                   .worst_ratio(result.p) <= 1 + 1e-6;
+  if (!kinematic_ok || (travel.any() && travel.worst_excess(result.p) > 1e-6 * travel_scale)) {
+    out.status = SolverStatus::kInfeasible;
+    out.message = "internal check failed: a limit is exceeded after the max-error solve";
     return std::nullopt;
   }
   return result.p;
@@ -466,7 +475,7 @@ AxisSolve solve_axis(const CompensationJob& job, const AxisJob& axis, std::size_
   }
   if (job.objective.uses_max_error()) {
     const std::optional<Eigen::VectorXd> q =
-        solve_max_error_axis(job, basis, plant, terms, eq, travel, u0, p, out);
+        solve_max_error_axis(job, basis, plant, terms, eq, travel, travel_scale, u0, p, out);
     if (!q) return out;
     p = *q;
   }

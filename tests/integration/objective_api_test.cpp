@@ -20,6 +20,15 @@ json read_file_json(const std::string& path) {
   return json::parse(in);
 }
 
+/// Posts `job`, waits for it to end with `status`, and returns its C3 result.
+json run_to_result(const ServerProcess& server, const json& job, const std::string& status) {
+  const auto accepted = server.post("/api/v1/jobs", job.dump());
+  EXPECT_EQ(accepted.status, 202) << accepted.body;
+  const std::string id = json::parse(accepted.body).value("id", "");
+  EXPECT_EQ(server.wait_for_job(id).value("status", ""), status);
+  return json::parse(server.get("/api/v1/jobs/" + id + "/result").body);
+}
+
 class ObjectiveApiTest : public ::testing::Test {
  protected:
   TempDir dir_;
@@ -32,11 +41,7 @@ TEST_F(ObjectiveApiTest, SeedJobWithNormInfMatchesLinprog) {
   const json ref = read_file_json(std::string(QUELL_TEST_DATA_DIR) +
                                   "/../reference/norm_reference.json")["seed_butterfly"];
   job["objective"] = {{"norm", "inf"}};
-  const auto accepted = server.post("/api/v1/jobs", job.dump());
-  ASSERT_EQ(accepted.status, 202) << accepted.body;
-  const std::string id = json::parse(accepted.body)["id"];
-  ASSERT_EQ(server.wait_for_job(id).value("status", ""), "succeeded");
-  const json result = json::parse(server.get("/api/v1/jobs/" + id + "/result").body);
+  const json result = run_to_result(server, job, "succeeded");
   for (std::size_t a = 0; a < 2; ++a) {
     const double lp = ref["axes"][a]["max_error"];
     EXPECT_NEAR(result["axes"][a]["metrics"]["max_error"].get<double>(), lp, 1e-6 * lp);
@@ -49,11 +54,7 @@ TEST_F(ObjectiveApiTest, TravelBelowTheStartFailsInfeasibleNamingTheSample) {
   json job = tiny_job();
   const double start = job["axes"][0]["desired"][0];
   job["limits"] = {{"command", {{"position", {{"max", start - 0.5}}}}}};
-  const auto accepted = server.post("/api/v1/jobs", job.dump());
-  ASSERT_EQ(accepted.status, 202) << accepted.body;
-  const std::string id = json::parse(accepted.body)["id"];
-  EXPECT_EQ(server.wait_for_job(id).value("status", ""), "failed");
-  const json result = json::parse(server.get("/api/v1/jobs/" + id + "/result").body);
+  const json result = run_to_result(server, job, "failed");
   EXPECT_EQ(result["solver"]["status"], "infeasible");
   EXPECT_THAT(result["solver"].value("message", ""), HasSubstr("limits.command.position.max"));
   EXPECT_THAT(result["solver"].value("message", ""), HasSubstr("(sample "));
@@ -63,11 +64,7 @@ TEST_F(ObjectiveApiTest, TravelLimitHoldsOnTheCommand) {
   ServerProcess server(dir_.path() / "data");
   ASSERT_TRUE(server.started()) << server.banner();
   json job = tiny_job();
-  const auto free = server.post("/api/v1/jobs", job.dump());
-  ASSERT_EQ(free.status, 202) << free.body;
-  const std::string free_id = json::parse(free.body)["id"];
-  ASSERT_EQ(server.wait_for_job(free_id).value("status", ""), "succeeded");
-  const json unconstrained = json::parse(server.get("/api/v1/jobs/" + free_id + "/result").body);
+  const json unconstrained = run_to_result(server, job, "succeeded");
   double top = -1e300, bottom = 1e300;
   for (const json& v : unconstrained["axes"][0]["command"]) {
     top = std::max(top, v.get<double>());
@@ -76,11 +73,7 @@ TEST_F(ObjectiveApiTest, TravelLimitHoldsOnTheCommand) {
   const double max = top - 0.02 * (top - bottom);  // the free command leaves this travel
   job["limits"] = {{"command", {{"position", json::array({{{"max", max}}})}}}};
   job["objective"] = {{"norm", "inf"}};
-  const auto accepted = server.post("/api/v1/jobs", job.dump());
-  ASSERT_EQ(accepted.status, 202) << accepted.body;
-  const std::string id = json::parse(accepted.body)["id"];
-  ASSERT_EQ(server.wait_for_job(id).value("status", ""), "succeeded");
-  const json result = json::parse(server.get("/api/v1/jobs/" + id + "/result").body);
+  const json result = run_to_result(server, job, "succeeded");
   for (const json& v : result["axes"][0]["command"]) EXPECT_LE(v.get<double>(), max + 1e-9);
 }
 

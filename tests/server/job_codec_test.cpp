@@ -6,6 +6,7 @@
 #include "codec_test_support.hpp"
 #include "quell/codec/json_codec.hpp"
 #include "quell/codec/limits.hpp"
+#include "quell/codec/stream_codec.hpp"
 
 namespace quell::codec {
 namespace {
@@ -416,6 +417,12 @@ TEST(JobCodec, TravelLimitKeysAndOrderAreChecked) {
   document["limits"] = {{"output", {{"position", json::array({{{"max", 1}}, {{"max", 2}}})}}}};
   expect_invalid([&] { job_from_json(document, kNoPlants); }, "limits.output.position",
                  "one for every axis or one per axis (1)");
+}
+
+TEST(JobCodec, StreamRefusesTravelLimits) {
+  const json options = {{"limits", {{"output", {{"position", {{"max", 1}}}}}}}};
+  expect_invalid([&] { stream_settings_from_json(options, 0.001, "options_json"); },
+                 "options_json.limits.output.position", "need full look-ahead");
 }
 
 TEST(JobCodec, ObjectiveNormIsReadAndChecked) {
