@@ -20,12 +20,16 @@ json read_file_json(const std::string& path) {
   return json::parse(in);
 }
 
-/// Posts `job`, waits for it to end with `status`, and returns its C3 result.
-json run_to_result(const ServerProcess& server, const json& job, const std::string& status) {
+/// Posts `job`, waits for it to end with `status`, and returns its C3 result (and, into `view`,
+/// the job's last status view).
+json run_to_result(const ServerProcess& server, const json& job, const std::string& status,
+                   json* view = nullptr) {
   const auto accepted = server.post("/api/v1/jobs", job.dump());
   EXPECT_EQ(accepted.status, 202) << accepted.body;
   const std::string id = json::parse(accepted.body).value("id", "");
-  EXPECT_EQ(server.wait_for_job(id).value("status", ""), status);
+  const json last = server.wait_for_job(id);
+  EXPECT_EQ(last.value("status", ""), status);
+  if (view) *view = last;
   return json::parse(server.get("/api/v1/jobs/" + id + "/result").body);
 }
 
@@ -73,8 +77,12 @@ TEST_F(ObjectiveApiTest, TravelLimitHoldsOnTheCommand) {
   const double max = top - 0.02 * (top - bottom);  // the free command leaves this travel
   job["limits"] = {{"command", {{"position", json::array({{{"max", max}}})}}}};
   job["objective"] = {{"norm", "inf"}};
-  const json result = run_to_result(server, job, "succeeded");
+  json view;
+  const json result = run_to_result(server, job, "succeeded", &view);
   for (const json& v : result["axes"][0]["command"]) EXPECT_LE(v.get<double>(), max + 1e-9);
+  // The job's view carries the travel beside the kinematic limits (for the dashboard).
+  EXPECT_EQ(view["limits"]["command"]["position"][0]["max"].get<double>(), max);
+  EXPECT_TRUE(view["limits"]["command"]["position"][0]["min"].is_null());
 }
 
 TEST_F(ObjectiveApiTest, NormInfWithLimitedLookaheadIsRefusedWithTheField) {

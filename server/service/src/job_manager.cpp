@@ -73,6 +73,16 @@ json limits_json(const Limits& limits) {
     out["command"][names[r]] = c ? json(*c) : json(nullptr);
     out["output"][names[r]] = o ? json(*o) : json(nullptr);
   }
+  // Travel limits (issue 21), when given: one range for every axis or one per axis.
+  const auto travel = [](const DerivativeLimits& d) {
+    json ranges = json::array();
+    for (const TravelRange& t : d.position)
+      ranges.push_back({{"min", t.min ? json(*t.min) : json(nullptr)},
+                        {"max", t.max ? json(*t.max) : json(nullptr)}});
+    return ranges;
+  };
+  if (!limits.command.position.empty()) out["command"]["position"] = travel(limits.command);
+  if (!limits.output.position.empty()) out["output"]["position"] = travel(limits.output);
   return out;
 }
 
