@@ -10,29 +10,39 @@ info:
     Errors are always `{"error": {"code", "field", "message"}}` where `field` is the JSON
     path of the offending value (`axes[1].desired[17]`) or "" when the error is not about
     one field. Codes: invalid_json, invalid_field, unknown_plant, too_many_samples,
-    invalid_query, not_applicable (400); unauthorized (401); not_found (404);
+    invalid_query, not_applicable (400); unauthorized (401); forbidden (403);
+    not_found (404);
     method_not_allowed (405, with Allow); no_result, not_succeeded (409);
     too_large (413: the body), job_too_large (413: the job's estimated memory exceeds
     `--max-job-bytes`; the field is what drives it: axes[0].desired, settle_s or
     spline.control_points); header_too_large (431); unsupported_media_type (415);
-    queue_full, shutting_down (503, with Retry-After); result_damaged (500: a stored result
+    queue_full, shutting_down, too_many_connections (503, with Retry-After); result_damaged (500: a stored result
     failed its checksum; not served, run again on the next start); storage_error (507: the data directory
     took no write, disk full or not writable; nothing was stored); internal (500, details only
     in the service's log).
     too_many_samples names `axes[i].desired` when the desired series alone exceeds
     `--max-samples`, and `settle_s` when the settle hold makes the axis exceed it.
 
-    A refused request changes nothing stored. With `--token-file`, every POST and DELETE
-    needs `Authorization: Bearer <token>`; reads stay open.
+    A refused request changes nothing stored.
+
+    Access: with tenants configured (`--tokens FILE`, or `--token-file` for one tenant
+    "admin"), every operation but GET /health and the dashboard's static files needs
+    `Authorization: Bearer <token>`: 401 when it is missing or unknown, 403 when the tenant
+    lacks the scope (read: GET and HEAD; submit: POST and DELETE; admin: everything). The
+    check is made on the request's headers: a refused request's body is never read, and
+    `Expect: 100-continue` is answered 100 only once authorized. A tenant sees, uses and
+    cancels only the jobs and plants it created (another tenant's are 404); admin sees all,
+    and owns the records stored before tenants existed. Job and plant views carry `owner`.
+    Without tenants the service is open.
 servers:
   - url: http://127.0.0.1:8080/api/v1
-security: []
+security: [{bearer: []}, {}]
 components:
   securitySchemes:
     bearer:
       type: http
       scheme: bearer
-      description: Required for POST and DELETE when the service runs with --token-file.
+      description: A tenant's token (quell serve --tokens / --token-file); without tenants, none.
   parameters:
     id:
       name: id
@@ -124,6 +134,7 @@ components:
         iteration: {type: integer, description: 'position in the series: 0 root, source + 1 for learn_from'}
         learn_from: {type: object, description: 'learn_from jobs: the C2 learn_from with the measurement used'}
         cancel_requested: {type: boolean}
+        owner: {type: string, description: 'the tenant that submitted it (absent without tenants, and for older jobs: admin only)'}
         result_available: {type: boolean}
         axes:
           type: array
@@ -184,7 +195,8 @@ components:
         job_id: {type: string}
   responses:
     Error400: {description: Invalid input, content: {application/json: {schema: {$ref: '#/components/schemas/Error'}}}}
-    Error401: {description: Missing or wrong bearer token, content: {application/json: {schema: {$ref: '#/components/schemas/Error'}}}}
+    Error401: {description: Missing or unknown bearer token (with WWW-Authenticate Bearer), content: {application/json: {schema: {$ref: '#/components/schemas/Error'}}}}
+    Error403: {description: The tenant lacks the scope of this operation, content: {application/json: {schema: {$ref: '#/components/schemas/Error'}}}}
     Error404: {description: No such resource, content: {application/json: {schema: {$ref: '#/components/schemas/Error'}}}}
     Error405: {description: Method not allowed (see Allow), content: {application/json: {schema: {$ref: '#/components/schemas/Error'}}}}
     Error409: {description: Conflict with the job's state, content: {application/json: {schema: {$ref: '#/components/schemas/Error'}}}}
@@ -195,6 +207,8 @@ paths:
     get:
       summary: List stored plants, oldest first
       responses:
+        '401': {$ref: '#/components/responses/Error401'}
+        '403': {$ref: '#/components/responses/Error403'}
         '200':
           description: The plants
           content:
@@ -236,6 +250,7 @@ paths:
               names them (units in brackets are ignored) and may add weight and coherence
               columns; '#' starts a comment line.
       responses:
+        '403': {$ref: '#/components/responses/Error403'}
         '201':
           description: Stored; Location names it. Identified plants carry `fit` (not `measurement`).
           headers: {Location: {schema: {type: string}}}
@@ -249,12 +264,15 @@ paths:
     get:
       summary: One plant
       responses:
+        '401': {$ref: '#/components/responses/Error401'}
+        '403': {$ref: '#/components/responses/Error403'}
         '200': {description: 'The plant; an identified one with `fit` and `measurement`', content: {application/json: {schema: {$ref: '#/components/schemas/Plant'}}}}
         '404': {$ref: '#/components/responses/Error404'}
     delete:
       summary: Remove a plant (jobs already accepted keep their copy)
       security: [{bearer: []}, {}]
       responses:
+        '403': {$ref: '#/components/responses/Error403'}
         '204': {description: Removed}
         '401': {$ref: '#/components/responses/Error401'}
         '404': {$ref: '#/components/responses/Error404'}
@@ -267,6 +285,8 @@ paths:
         - {name: f_max, in: query, schema: {type: number, default: 1000}, description: 'Hz; at most Nyquist for discrete plants'}
         - {name: points, in: query, schema: {type: integer, default: 400, minimum: 2, maximum: 20000}, description: log-spaced}
       responses:
+        '401': {$ref: '#/components/responses/Error401'}
+        '403': {$ref: '#/components/responses/Error403'}
         '200':
           description: Frequency response
           content:
@@ -313,6 +333,8 @@ paths:
       parameters:
         - {name: limit, in: query, schema: {type: integer, default: 100, minimum: 1, maximum: 10000}}
       responses:
+        '401': {$ref: '#/components/responses/Error401'}
+        '403': {$ref: '#/components/responses/Error403'}
         '200':
           description: The jobs
           content:
@@ -357,6 +379,7 @@ paths:
         required: true
         content: {application/json: {schema: {$ref: '#/components/schemas/Job'}}}
       responses:
+        '403': {$ref: '#/components/responses/Error403'}
         '202':
           description: Queued; Location names it
           headers: {Location: {schema: {type: string}}}
@@ -374,6 +397,8 @@ paths:
     get:
       summary: Status of a job, with progress 0..1
       responses:
+        '401': {$ref: '#/components/responses/Error401'}
+        '403': {$ref: '#/components/responses/Error403'}
         '200': {description: Status, content: {application/json: {schema: {$ref: '#/components/schemas/JobView'}}}}
         '404': {$ref: '#/components/responses/Error404'}
     delete:
@@ -386,6 +411,7 @@ paths:
         finished jobs the same way.
       security: [{bearer: []}, {}]
       responses:
+        '403': {$ref: '#/components/responses/Error403'}
         '200': {description: Cancelled, content: {application/json: {schema: {$ref: '#/components/schemas/JobView'}}}}
         '202': {description: Cancelling, content: {application/json: {schema: {$ref: '#/components/schemas/JobView'}}}}
         '204': {description: Deleted (the job had finished)}
@@ -398,6 +424,8 @@ paths:
       parameters:
         - {name: series, in: query, schema: {enum: [all]}, description: 'also axes[].desired and axes[].uncompensated_output'}
       responses:
+        '401': {$ref: '#/components/responses/Error401'}
+        '403': {$ref: '#/components/responses/Error403'}
         '200':
           description: The result
           content:
@@ -422,6 +450,8 @@ paths:
       parameters:
         - {name: chord_tolerance_mm, in: query, schema: {type: number, default: 0.001, exclusiveMinimum: 0, maximum: 10}}
       responses:
+        '401': {$ref: '#/components/responses/Error401'}
+        '403': {$ref: '#/components/responses/Error403'}
         '200':
           description: The G-code
           content:
@@ -451,6 +481,8 @@ paths:
       parameters:
         - {name: max_points, in: query, schema: {type: integer, default: 2000, minimum: 2, maximum: 200000}}
       responses:
+        '401': {$ref: '#/components/responses/Error401'}
+        '403': {$ref: '#/components/responses/Error403'}
         '200':
           description: Plot data
           content:
@@ -469,6 +501,8 @@ paths:
         "version"). Old versions stay; DELETE /plants/{id} removes all. A plant replaced under
         the same id (seed preload, DDS) starts again at version 1.
       responses:
+        '401': {$ref: '#/components/responses/Error401'}
+        '403': {$ref: '#/components/responses/Error403'}
         '200':
           description: The versions
           content:
@@ -487,6 +521,8 @@ paths:
     get:
       summary: One version of a stored plant
       responses:
+        '401': {$ref: '#/components/responses/Error401'}
+        '403': {$ref: '#/components/responses/Error403'}
         '200': {description: The version, content: {application/json: {schema: {$ref: '#/components/schemas/PlantVersion'}}}}
         '404': {$ref: '#/components/responses/Error404'}
   /jobs/{id}/measurements:
@@ -535,6 +571,7 @@ paths:
             schema: {type: string}
             example: "t,x,y\n0,0,0\n0.001,0.00001,0.00002\n"
       responses:
+        '403': {$ref: '#/components/responses/Error403'}
         '201':
           description: The stored record (without sample series); Location names it
           content: {application/json: {schema: {$ref: '#/components/schemas/MeasurementRecord'}}}
@@ -547,6 +584,8 @@ paths:
     get:
       summary: "The job's measurements, oldest first, without sample series"
       responses:
+        '401': {$ref: '#/components/responses/Error401'}
+        '403': {$ref: '#/components/responses/Error403'}
         '200': {description: The records, content: {application/json: {schema: {$ref: '#/components/schemas/MeasurementList'}}}}
         '404': {$ref: '#/components/responses/Error404'}
   /jobs/{id}/measurements/{mid}:
@@ -556,6 +595,8 @@ paths:
     get:
       summary: One measurement with its series (axes[i].output, axes[i].command = the executed command)
       responses:
+        '401': {$ref: '#/components/responses/Error401'}
+        '403': {$ref: '#/components/responses/Error403'}
         '200': {description: The record, content: {application/json: {schema: {$ref: '#/components/schemas/MeasurementRecord'}}}}
         '404': {$ref: '#/components/responses/Error404'}
   /jobs/{id}/measurements/{mid}/plot:
@@ -572,6 +613,8 @@ paths:
       parameters:
         - {name: max_points, in: query, schema: {type: integer, default: 2000, minimum: 2, maximum: 200000}}
       responses:
+        '401': {$ref: '#/components/responses/Error401'}
+        '403': {$ref: '#/components/responses/Error403'}
         '200': {description: Plot data, content: {application/json: {schema: {$ref: '#/components/schemas/MeasurementPlot'}}}}
         '400': {$ref: '#/components/responses/Error400'}
         '404': {$ref: '#/components/responses/Error404'}
@@ -586,6 +629,8 @@ paths:
         more) or have a measurement (ready for their next iteration); GET /series/{id} answers
         for every job's series. Newest activity first.
       responses:
+        '401': {$ref: '#/components/responses/Error401'}
+        '403': {$ref: '#/components/responses/Error403'}
         '200':
           description: The series
           content:
@@ -608,6 +653,8 @@ paths:
     get:
       summary: The jobs of one series, by iteration
       responses:
+        '401': {$ref: '#/components/responses/Error401'}
+        '403': {$ref: '#/components/responses/Error403'}
         '200':
           description: The series
           content:
@@ -622,6 +669,7 @@ paths:
   /health:
     get:
       summary: Liveness (also at /health)
+      security: []
       responses:
         '200':
           description: Alive
@@ -645,14 +693,34 @@ paths:
                       damaged_results: {type: integer}
                       requeued: {type: integer}
                       warnings: {type: integer}
+  /whoami:
+    get:
+      summary: The tenant this request's token names (the dashboard shows it)
+      responses:
+        '200':
+          description: Who is asking
+          content:
+            application/json:
+              schema:
+                type: object
+                required: [access, tenant, admin]
+                properties:
+                  access: {enum: [open, tokens], description: 'open: no tenants configured'}
+                  tenant: {type: [string, 'null']}
+                  admin: {type: boolean}
+        '401': {$ref: '#/components/responses/Error401'}
   /metrics:
     get:
       summary: Prometheus text metrics (also at /metrics)
       description: |
         quell_http_requests_total{method,route,status}, quell_http_request_seconds_total,
         quell_job_queue_depth, quell_job_queue_capacity, quell_workers, quell_jobs{status},
-        quell_solve_seconds (histogram).
+        quell_solve_seconds (histogram), quell_http_connections,
+        quell_http_connections_max, quell_http_connections_refused_total (503 at
+        --max-connections).
       responses:
+        '401': {$ref: '#/components/responses/Error401'}
+        '403': {$ref: '#/components/responses/Error403'}
         '200':
           description: Metrics
           content: {text/plain: {schema: {type: string}}}

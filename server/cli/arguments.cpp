@@ -108,8 +108,13 @@ Commands:
                                   ~/.local/state/quell).
       --workers N                 Solver threads (default: hardware threads; 0 runs no job).
       --queue-capacity N          Queued jobs before POST /jobs answers 503 (default 64).
-      --token-file FILE           Require "Authorization: Bearer <token>" for POST and DELETE.
-      --allow-remote-without-token  Allow a non-loopback --listen without --token-file.
+      --tokens FILE               Tenants with tokens and scopes (read, submit, admin), JSON:
+                                  {"tenants": [{"name", "token_sha256", "scopes"}]}; every
+                                  route but the health check and the dashboard's files then
+                                  needs "Authorization: Bearer <token>".
+      --token-file FILE           One token (plain text) for a tenant "admin" with every scope.
+      --allow-remote-without-token  Allow a non-loopback --listen without a token.
+      --max-connections N         Open connections; beyond, 503 and close (default 256).
       --web-root DIR              Dashboard files served at / (default: the source tree's web/).
       --grace-seconds S           How long SIGTERM waits for running jobs (default 30).
       --max-body-bytes N          Largest request body (default 67108864).
@@ -132,7 +137,8 @@ Commands:
                                   with the identity in DIR (proto/security/make_identities.sh).
       --dds-stream-timeout S      Close a stream that sent nothing for S seconds (default 10).
       --config FILE               JSON file with the same settings (keys: listen, data, workers,
-                                  queue_capacity, token_file, allow_remote_without_token,
+                                  queue_capacity, tokens, token_file, max_connections,
+                                  allow_remote_without_token,
                                   web_root, grace_seconds, max_body_bytes, max_samples,
                                   max_job_bytes, retention_max_jobs, retention_max_bytes,
                                   retention_max_age,

@@ -66,10 +66,7 @@ void preload_seed(const ServeOptions& options, service::Service& service) {
   }
   service::HttpRequest request{.method = "POST", .target = "/api/v1/jobs", .body = job.dump()};
   request.headers.emplace_back("content-type", "application/json");
-  if (service.config().token) {
-    request.headers.emplace_back("authorization", "Bearer " + *service.config().token);
-  }
-  const service::HttpResponse response = service.handle(request);
+  const service::HttpResponse response = service.handle_as(request, service::Caller{});
   if (response.status != 202) {
     throw std::runtime_error("the seed job was refused: " + response.body);
   }
@@ -85,16 +82,40 @@ int run_serve(std::span<const std::string> args, std::ostream& out, std::ostream
   service::ServiceConfig config;
   try {
     options = parse_serve_options(args);
-    if (options.token_file) config.token = read_token(*options.token_file);
+    if (options.tokens) {
+      try {
+        config.tenants = service::load_tenants(*options.tokens);
+      } catch (const std::invalid_argument& error) {
+        throw UsageError(std::string("--tokens: ") + error.what());
+      }
+    }
+    if (options.token_file) {
+      // The single token of older setups: a tenant "admin" with every scope.
+      service::Tenant admin = service::admin_tenant(read_token(*options.token_file));
+      for (const service::Tenant& tenant : config.tenants) {
+        if (tenant.name == admin.name || tenant.token_sha256 == admin.token_sha256) {
+          throw UsageError("--token-file: its tenant 'admin' (or its token) is also in --tokens");
+        }
+      }
+      config.tenants.push_back(std::move(admin));
+    }
     bool loopback = false;
     try {
       loopback = http::is_loopback_host(options.host);
     } catch (const std::invalid_argument& error) {
       throw UsageError(std::string("--listen: ") + error.what());
     }
-    if (!loopback && !config.token && !options.allow_remote_without_token) {
-      throw UsageError("refusing to listen on non-loopback address " + options.host +
-                       " without --token-file (override with --allow-remote-without-token)");
+    if (!loopback && config.tenants.empty()) {
+      if (!options.allow_remote_without_token) {
+        throw UsageError("refusing to listen on non-loopback address " + options.host +
+                         " without --tokens or --token-file (override with "
+                         "--allow-remote-without-token)");
+      }
+      service::log_line("warning",
+                        {{"event", "open_to_network"},
+                         {"message", "serving " + options.host +
+                                         " without a token: anyone who reaches the port can "
+                                         "read, submit and delete every job and plant"}});
     }
   } catch (const UsageError& error) {
     err << "error: " << error.what() << '\n';
@@ -132,6 +153,7 @@ int run_serve(std::span<const std::string> args, std::ostream& out, std::ostream
         .handler_threads = options.handler_threads,
         .grace = std::chrono::milliseconds(static_cast<long long>(options.grace_seconds * 1e3))};
     server_options.limits.max_body_bytes = options.max_body_bytes;
+    server_options.limits.max_connections = options.max_connections;
     http::Server server(server_options, service);
     // After the HTTP server (which owns the signal handling), so that it is deleted first:
     // SIGINT/SIGTERM delete the DDS participant and leave nothing in /dev/shm.
@@ -157,7 +179,8 @@ int run_serve(std::span<const std::string> args, std::ostream& out, std::ostream
                                {"web_root", config.web_root.string()},
                                {"workers", config.workers},
                                {"queue_capacity", config.queue_capacity},
-                               {"token", config.token.has_value()}});
+                               {"tenants", config.tenants.size()},
+                               {"max_connections", options.max_connections}});
     out << "quell: listening on " << server.url() << std::endl;
     const bool drained = server.run();
     dds_front.reset();  // before a possible _Exit below

@@ -88,6 +88,11 @@ const std::map<std::string, Setter>& setters() {
        }},
       {"token_file",
        [](ServeOptions& o, const std::string&, const std::string& v) { o.token_file = v; }},
+      {"tokens", [](ServeOptions& o, const std::string&, const std::string& v) { o.tokens = v; }},
+      {"max_connections",
+       [](ServeOptions& o, const std::string& n, const std::string& v) {
+         o.max_connections = static_cast<std::size_t>(parse_integer(n, v, 1, 1'000'000));
+       }},
       {"web_root",
        [](ServeOptions& o, const std::string&, const std::string& v) { o.web_root = v; }},
       {"grace_seconds", [](ServeOptions& o, const std::string& n,
@@ -186,9 +191,9 @@ void apply_config(const fs::path& path, ServeOptions& options) {
       throw UsageError(name + " must be a string or a number");
     }
     // Relative paths in a config file are relative to the file, not to the working directory.
-    const bool is_path = key == "data" || key == "token_file" || key == "web_root" ||
-                         key == "seed_plants" || key == "seed_job" || key == "dds_qos" ||
-                         key == "dds_security";
+    const bool is_path = key == "data" || key == "token_file" || key == "tokens" ||
+                         key == "web_root" || key == "seed_plants" || key == "seed_job" ||
+                         key == "dds_qos" || key == "dds_security";
     if (is_path && fs::path(text_value).is_relative()) {
       text_value = (path.parent_path() / text_value).string();
     }

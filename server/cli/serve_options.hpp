@@ -16,7 +16,9 @@ struct ServeOptions {
   std::filesystem::path data_dir;  ///< --data; default from the environment
   int workers = 1;                 ///< --workers; default: hardware threads
   std::size_t queue_capacity = 64;
-  std::optional<std::filesystem::path> token_file;
+  std::optional<std::filesystem::path> token_file;  ///< one admin tenant (access.hpp)
+  std::optional<std::filesystem::path> tokens;      ///< --tokens: the tenants file
+  std::size_t max_connections = 256;  ///< open connections; beyond: 503 and closed
   bool allow_remote_without_token = false;
   std::filesystem::path web_root;  ///< --web-root; default: the source tree's web/
   double grace_seconds = 30;       ///< SIGTERM waits this long for running jobs, s

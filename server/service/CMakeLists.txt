@@ -1,6 +1,7 @@
 # The REST service without sockets: routing (C5), job queue and workers, plants, plots,
 # metrics, static files. Beast-free on purpose (see ../http for the I/O side).
 add_library(quell_service
+  src/access.cpp
   src/clock.cpp
   src/frequency_response.cpp
   src/http_message.cpp
@@ -33,6 +34,8 @@ target_include_directories(quell_service
 target_compile_features(quell_service PUBLIC cxx_std_20)
 target_compile_definitions(quell_service PRIVATE QUELL_VERSION="${PROJECT_VERSION}")
 find_package(Threads REQUIRED)
+# SHA-256 of bearer tokens (access.cpp).
+find_package(OpenSSL REQUIRED COMPONENTS Crypto)
 target_link_libraries(quell_service
   PUBLIC quell::codec quell::store Threads::Threads
-  PRIVATE quell_warnings)
+  PRIVATE quell_warnings OpenSSL::Crypto)

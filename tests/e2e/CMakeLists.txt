@@ -48,3 +48,13 @@ set_tests_properties(e2e.toolpath PROPERTIES
   FIXTURES_REQUIRED quell_web
   RUN_SERIAL TRUE
   ENVIRONMENT "QUELL_BIN=$<TARGET_FILE:quell>;QUELL_WEB_ROOT=${PROJECT_SOURCE_DIR}/web;QUELL_CHROMIUM=${QUELL_CHROMIUM};QUELL_ARTIFACTS=${PROJECT_SOURCE_DIR}/tests/artifacts")
+
+# Issue 18, access: the dashboard when reads need a token (tests/e2e/access.test.mjs).
+add_test(NAME e2e.access
+         COMMAND ${QUELL_NODE_EXECUTABLE} --test --test-reporter=spec
+                 ${CMAKE_CURRENT_SOURCE_DIR}/access.test.mjs)
+set_tests_properties(e2e.access PROPERTIES
+  TIMEOUT 120
+  FIXTURES_REQUIRED quell_web
+  RUN_SERIAL TRUE
+  ENVIRONMENT "QUELL_BIN=$<TARGET_FILE:quell>;QUELL_WEB_ROOT=${PROJECT_SOURCE_DIR}/web;QUELL_CHROMIUM=${QUELL_CHROMIUM};QUELL_ARTIFACTS=${PROJECT_SOURCE_DIR}/tests/artifacts")

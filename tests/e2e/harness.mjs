@@ -34,9 +34,9 @@ function loadPlaywright() {
 }
 
 // Starts `quell serve` on an ephemeral loopback port and reads the port from its output.
-function startServer(dataDir) {
+function startServer(dataDir, serveArgs) {
   let log = '';
-  const child = spawn(quellBin, ['serve', '--listen', '127.0.0.1:0', '--data', dataDir, '--web-root', webRoot, '--workers', '1', '--grace-seconds', '1'],
+  const child = spawn(quellBin, ['serve', '--listen', '127.0.0.1:0', '--data', dataDir, '--web-root', webRoot, '--workers', '1', '--grace-seconds', '1', ...serveArgs],
     { stdio: ['ignore', 'pipe', 'pipe'] });
   return new Promise((resolve, reject) => {
     const timer = setTimeout(() => reject(new Error(`quell serve did not report its address in 15 s:\n${log}`)), 15000);
@@ -52,7 +52,8 @@ function startServer(dataDir) {
 
 // The server, a browser page and the problem log (console errors, page errors, requests off
 // the machine). `allowed` holds predicates (text, url) for console errors a test expects.
-export async function startHarness() {
+// Options: serveArgs (more `quell serve` options), token (sent by H.api, e.g. with --tokens).
+export async function startHarness({ serveArgs = [], token = '' } = {}) {
   assert.ok(quellBin, 'QUELL_BIN must name the quell program');
   assert.ok(fs.existsSync(chromiumPath), `Chromium not found at ${chromiumPath} (apt-get install chromium)`);
   assert.ok(fs.existsSync(path.join(webRoot, 'vendor', 'uPlot.esm.js')), `${webRoot}/vendor/uPlot.esm.js is missing: run scripts/web-setup.sh`);
@@ -60,7 +61,7 @@ export async function startHarness() {
   fs.mkdirSync(artifacts, { recursive: true });
   const dataDir = fs.mkdtempSync(path.join(os.tmpdir(), 'quell-e2e-data-'));
   const profileDir = fs.mkdtempSync(path.join(os.tmpdir(), 'quell-e2e-chromium-'));
-  const { child, url } = await startServer(dataDir);
+  const { child, url } = await startServer(dataDir, serveArgs);
   const problems = [];
   const allowed = [];
   const context = await chromium.launchPersistentContext(profileDir, {
@@ -84,7 +85,10 @@ export async function startHarness() {
   const api = async (method, route, body, contentType = 'application/json') => {
     const response = await fetch(`${url}/api/v1${route}`, {
       method,
-      headers: body !== undefined ? { 'Content-Type': contentType } : {},
+      headers: {
+        ...(body !== undefined ? { 'Content-Type': contentType } : {}),
+        ...(token ? { Authorization: `Bearer ${token}` } : {}),
+      },
       body: body === undefined ? undefined : typeof body === 'string' ? body : JSON.stringify(body),
     });
     const text = await response.text();

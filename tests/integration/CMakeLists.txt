@@ -20,6 +20,7 @@ target_link_libraries(quell_crashing_parent PRIVATE quell_test_server quell_warn
 
 add_executable(quell_integration_tests
   json_schema.cpp
+  access_test.cpp
   api_test.cpp
   errors_test.cpp
   durability_test.cpp

@@ -1,4 +1,4 @@
-// Bearer token on writes, refusal to listen remotely without one, static-file traversal.
+// Bearer token (--token-file), refusal to listen remotely without one, static-file traversal.
 #include <fstream>
 
 #include <gmock/gmock.h>
@@ -12,7 +12,8 @@ namespace {
 using nlohmann::json;
 using ::testing::HasSubstr;
 
-TEST(SecurityTest, TokenRequiredForWritesOnly) {
+// --token-file: one tenant "admin" with every scope (reads need the token too since issue 18).
+TEST(SecurityTest, TokenFileIsOneAdminTenant) {
   TempDir dir;
   const fs::path token_file = dir.path() / "token";
   std::ofstream(token_file) << "s3cret-token\n";
@@ -36,7 +37,8 @@ TEST(SecurityTest, TokenRequiredForWritesOnly) {
   const auto created = server.post("/api/v1/plants", plant, auth);
   ASSERT_EQ(created.status, 201);
   const std::string id = json::parse(created.body)["id"];
-  EXPECT_EQ(server.get("/api/v1/plants/" + id).status, 200);  // reads stay open
+  EXPECT_EQ(server.get("/api/v1/plants/" + id).status, 401);
+  EXPECT_EQ(server.get("/api/v1/plants/" + id, auth).status, 200);
   EXPECT_EQ(server.del("/api/v1/plants/" + id).status, 401);
   EXPECT_EQ(server.del("/api/v1/plants/" + id, auth).status, 204);
 }

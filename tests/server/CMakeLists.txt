@@ -34,8 +34,10 @@ add_test(NAME quell_cli.invalid_job_names_field
 set_tests_properties(quell_cli.invalid_job_names_field PROPERTIES
   PASS_REGULAR_EXPRESSION "error: axes\\[0\\]\\.desired\\[17\\]: expected a number")
 
-# The REST service's routing, plots and static files without sockets.
-add_executable(quell_service_tests service_test.cpp)
+# The REST service's routing, plots, static files and tenants without sockets.
+add_executable(quell_service_tests service_test.cpp access_test.cpp)
 target_link_libraries(quell_service_tests PRIVATE quell::service GTest::gmock GTest::gtest_main
                                                   quell_warnings)
+target_compile_definitions(quell_service_tests PRIVATE
+  QUELL_SERVER_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
 gtest_discover_tests(quell_service_tests DISCOVERY_TIMEOUT 30)

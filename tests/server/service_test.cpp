@@ -67,7 +67,7 @@ TEST(ServiceRouting, ErrorsWithoutSockets) {
   ServiceConfig config;
   config.data_dir = fs::path(::testing::TempDir()) / "quell_service_test";
   config.workers = 0;
-  config.token = "t";
+  config.tenants = {admin_tenant("t")};
   Service service(config);
   service.start();
   auto handle = [&](std::string method, std::string target, HttpRequest::Headers headers = {}) {
@@ -77,15 +77,18 @@ TEST(ServiceRouting, ErrorsWithoutSockets) {
     return service.handle(request);
   };
   EXPECT_EQ(handle("GET", "/api/v1/health").status, 200);
-  EXPECT_EQ(handle("PATCH", "/api/v1/jobs").status, 405);
+  const HttpRequest::Headers auth{{"authorization", "Bearer t"}};
+  EXPECT_EQ(handle("PATCH", "/api/v1/jobs").status, 401);  // reads need the token too
+  EXPECT_EQ(handle("PATCH", "/api/v1/jobs", auth).status, 405);
   EXPECT_EQ(handle("POST", "/api/v1/jobs").status, 401);
   EXPECT_EQ(handle("POST", "/api/v1/jobs", {{"authorization", "Bearer t"}}).status, 415);
   EXPECT_EQ(handle("POST", "/api/v1/jobs",
                    {{"authorization", "Bearer t"}, {"content-type", "application/json"}})
                 .status,
             400);
-  EXPECT_EQ(handle("GET", "/api/v1/jobs/abc/plot/nope").status, 404);
-  EXPECT_EQ(handle("GET", "/api/v1/jobs/abc").route, "/api/v1/jobs/{id}");
+  EXPECT_EQ(handle("GET", "/api/v1/jobs/abc/plot/nope", auth).status, 404);
+  EXPECT_EQ(handle("GET", "/api/v1/jobs/abc", auth).route, "/api/v1/jobs/{id}");
+  EXPECT_EQ(handle("GET", "/api/v1/jobs/abc").route, "unauthorized");
   fs::remove_all(config.data_dir);
 }
 

@@ -1,7 +1,7 @@
 // Hash router: #/jobs, #/jobs/ID, #/new, #/new/toolpath, #/plants, #/plants/ID, #/series, #/series/ID. Each view module exports
 // render(root, params) and may return a cleanup function (stops polling, destroys plots).
 
-import { api } from './api.js';
+import { api, API, authFetch, signOut, token } from './api.js';
 import { errorBox } from './format.js';
 import * as jobsView from './views/jobs.js';
 import * as jobView from './views/job.js';
@@ -63,7 +63,48 @@ async function pollHealth() {
   }
 }
 
+// Who the dashboard acts as (GET /whoami), shown in the header when the service has tenants.
+async function showTenant() {
+  const el = document.getElementById('tenant');
+  if (!token()) { el.hidden = true; return; }
+  try {
+    const me = await api.get('/whoami');
+    if (me.access !== 'tokens') { el.hidden = true; return; }
+    const button = document.createElement('button');
+    button.id = 'sign-out';
+    button.textContent = 'sign out';
+    button.onclick = () => { signOut(); location.reload(); };
+    const name = document.createElement('span');
+    name.id = 'tenant-name';
+    name.textContent = `${me.tenant}${me.admin ? ' (admin)' : ''}`;
+    el.replaceChildren('tenant ', name, ' ', button);
+    el.hidden = false;
+  } catch {
+    el.hidden = true;
+  }
+}
+
+// Links into the API (result JSON, SVG plots, G-code) cannot send the token: with one, fetch
+// the file with it and save it as the link would have.
+document.addEventListener('click', async (event) => {
+  const link = event.target.closest && event.target.closest(`a[href^="${API}/"]`);
+  if (!link || !token() || event.defaultPrevented) return;
+  event.preventDefault();
+  const response = await authFetch(link.href);
+  if (!response.ok) { alert(`Download failed: HTTP ${response.status}`); return; }
+  const url = URL.createObjectURL(await response.blob());
+  const save = document.createElement('a');
+  save.href = url;
+  save.download = link.getAttribute('download') || link.pathname.split('/').pop();
+  document.body.append(save);
+  save.click();
+  save.remove();
+  setTimeout(() => URL.revokeObjectURL(url), 5000);
+});
+
+window.addEventListener('quell-token', showTenant);
 window.addEventListener('hashchange', route);
 route();
+showTenant();
 pollHealth();
 setInterval(pollHealth, 10000);

@@ -3,6 +3,7 @@
 #include "http_session.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cctype>
 #include <chrono>
 #include <cstdint>
@@ -49,14 +50,34 @@ std::shared_ptr<Response> to_beast(service::HttpResponse&& from, bool keep_alive
   return response;
 }
 
+// Method, target and headers: all that authorization looks at.
+service::HttpRequest head_of(const bhttp::request_header<>& header) {
+  service::HttpRequest request;
+  request.method = std::string(header.method_string());
+  request.target = std::string(header.target());
+  for (const auto& field : header) {
+    const auto name = field.name_string();
+    request.headers.emplace_back(lower({name.data(), name.size()}), std::string(field.value()));
+  }
+  return request;
+}
+
+// Bounds what closing after a refusal reads and drops (a client already sending its body).
+constexpr std::size_t kMaxDiscardBytes = 1u << 20;
+constexpr std::chrono::seconds kDiscardTimeout{2};
+
 class HttpSession : public std::enable_shared_from_this<HttpSession> {
  public:
   HttpSession(tcp::socket&& socket, SessionContext& context)
       : stream_(std::move(socket)), context_(context) {
+    ++context_.connections.open;
     beast::error_code ignored;
     const auto endpoint = stream_.socket().remote_endpoint(ignored);
     if (!ignored) remote_ = endpoint.address().to_string() + ":" + std::to_string(endpoint.port());
   }
+  ~HttpSession() { --context_.connections.open; }
+  HttpSession(const HttpSession&) = delete;
+  HttpSession& operator=(const HttpSession&) = delete;
 
   void start() {
     net::dispatch(stream_.get_executor(),
@@ -86,6 +107,18 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
     if (error) return on_read_error(error);
     request_start_ = Clock::now();
     stream_.expires_after(context_.limits.read_timeout);
+    // A body follows: refuse an unauthorized request now, before reading (or asking for) it.
+    // Requests without a body are refused by the service as usual.
+    if (!parser_->is_done()) {
+      const service::HttpRequest head = head_of(parser_->get());
+      service::Authorization access;
+      try {
+        access = context_.service.authorize(head);
+      } catch (const std::exception&) {
+        access.refusal = service::error_response(500, "internal", "", "internal error");
+      }
+      if (access.refusal) return refuse_unread(std::move(*access.refusal), head);
+    }
     // curl and others wait for "100 Continue" before sending a large body.
     const auto expect = parser_->get()[bhttp::field::expect];
     if (beast::iequals(expect, "100-continue")) {
@@ -140,19 +173,27 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
     write_next();
   }
 
+  // Answers `refusal` to a request whose body was not read, then closes the connection (the
+  // unread body cannot be skipped reliably).
+  void refuse_unread(service::HttpResponse refusal, const service::HttpRequest& head) {
+    reading_ = false;
+    refusal.route = "unauthorized";
+    context_.service.record(head.method, head.target, remote_, refusal,
+                            seconds_since(request_start_));
+    closing_ = true;
+    discard_on_close_ = true;
+    pending_.push_back(
+        {next_sequence_++, to_beast(std::move(refusal), false, parser_->get().version())});
+    write_next();
+  }
+
   void on_read(beast::error_code error, std::size_t) {
     if (error) return on_read_error(error);
     reading_ = false;
     bhttp::request<bhttp::string_body> raw = parser_->release();
     const bool keep_alive = raw.keep_alive();
     const unsigned version = raw.version();
-    service::HttpRequest request;
-    request.method = std::string(raw.method_string());
-    request.target = std::string(raw.target());
-    for (const auto& field : raw) {
-      const auto name = field.name_string();
-      request.headers.emplace_back(lower({name.data(), name.size()}), std::string(field.value()));
-    }
+    service::HttpRequest request = head_of(raw.base());
     request.body = std::move(raw.body());
 
     const std::uint64_t sequence = next_sequence_++;
@@ -217,7 +258,30 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
     closing_ = true;
     beast::error_code ignored;
     stream_.socket().shutdown(tcp::socket::shutdown_send, ignored);
+    // Closing with unread data sends a reset, which can destroy the refusal before the client
+    // reads it: read and drop what is still coming, up to a bound, first.
+    if (discard_on_close_) return discard();
     stream_.socket().close(ignored);
+  }
+
+  void discard() {
+    if (discarded_ > kMaxDiscardBytes) {
+      beast::error_code ignored;
+      stream_.socket().close(ignored);
+      return;
+    }
+    stream_.expires_after(kDiscardTimeout);
+    stream_.async_read_some(
+        net::buffer(discard_buffer_),
+        [self = shared_from_this()](beast::error_code error, std::size_t bytes) {
+          self->discarded_ += bytes;
+          if (error) {
+            beast::error_code ignored;
+            self->stream_.socket().close(ignored);
+            return;
+          }
+          self->discard();
+        });
   }
 
   static double seconds_since(Clock::time_point start) {
@@ -237,11 +301,38 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
   bool peer_done_ = false;  ///< no more requests will come (EOF, timeout, Connection: close)
   bool closing_ = false;    ///< no more requests will be read
   bool closed_ = false;
+  bool discard_on_close_ = false;  ///< a refused request's body may still be arriving
+  std::size_t discarded_ = 0;
+  std::array<char, 16384> discard_buffer_{};
 };
+
+// Past max_connections: a fixed 503, then close (the session was never created).
+void refuse_connection(tcp::socket socket, SessionContext& context) {
+  ++context.connections.refused;
+  static const std::string kResponse = [] {
+    const std::string body =
+        "{\"error\":{\"code\":\"too_many_connections\",\"field\":\"\","
+        "\"message\":\"too many open connections; retry later\"}}\n";
+    return "HTTP/1.1 503 Service Unavailable\r\nServer: quell\r\n"
+           "Content-Type: application/json\r\nRetry-After: 1\r\nConnection: close\r\n"
+           "Content-Length: " +
+           std::to_string(body.size()) + "\r\n\r\n" + body;
+  }();
+  auto stream = std::make_shared<beast::tcp_stream>(std::move(socket));
+  stream->expires_after(std::chrono::seconds(5));
+  net::async_write(*stream, net::buffer(kResponse), [stream](beast::error_code, std::size_t) {
+    beast::error_code ignored;
+    stream->socket().shutdown(tcp::socket::shutdown_send, ignored);
+    stream->socket().close(ignored);
+  });
+}
 
 }  // namespace
 
 void start_session(tcp::socket socket, SessionContext& context) {
+  if (context.connections.open.load() >= context.limits.max_connections) {
+    return refuse_connection(std::move(socket), context);
+  }
   std::make_shared<HttpSession>(std::move(socket), context)->start();
 }
 

@@ -48,7 +48,25 @@ struct Server::Impl {
         acceptor(io),
         signals(io, SIGINT, SIGTERM),
         handlers(static_cast<std::size_t>(std::max(1, options.handler_threads))),
-        context{service, options.limits, handlers} {
+        connections(std::make_shared<ConnectionCounts>()),
+        context{service, options.limits, handlers, *connections} {
+    // Weak: /metrics may be rendered after this server is gone (tests reuse the service).
+    service.metrics().add_source(
+        [weak = std::weak_ptr<ConnectionCounts>(connections),
+         cap = options.limits.max_connections]() -> std::optional<std::string> {
+          const auto counts = weak.lock();
+          if (!counts) return std::nullopt;
+          return "# HELP quell_http_connections Open HTTP connections.\n"
+                 "# TYPE quell_http_connections gauge\nquell_http_connections " +
+                 std::to_string(counts->open.load()) +
+                 "\n# HELP quell_http_connections_max --max-connections.\n"
+                 "# TYPE quell_http_connections_max gauge\nquell_http_connections_max " +
+                 std::to_string(cap) +
+                 "\n# HELP quell_http_connections_refused_total Connections answered 503 at "
+                 "--max-connections.\n# TYPE quell_http_connections_refused_total counter\n"
+                 "quell_http_connections_refused_total " +
+                 std::to_string(counts->refused.load()) + "\n";
+        });
     const tcp::endpoint endpoint(parse_host(options.host), options.port);
     boost::system::error_code error;
     acceptor.open(endpoint.protocol(), error);
@@ -85,6 +103,7 @@ struct Server::Impl {
   // not kill the process with the default action.
   net::signal_set signals;
   net::thread_pool handlers;
+  std::shared_ptr<ConnectionCounts> connections;
   SessionContext context;
 };
 

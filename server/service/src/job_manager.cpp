@@ -29,7 +29,8 @@ struct JobManager::Entry {
   std::string result_checksum;     ///< of the stored result, checked when it is read
   std::uint64_t stored_bytes = 0;  ///< its record and result on disk, once finished
   std::int64_t finished_ms = 0;
-  json annotations;  ///< job_record.hpp: series, plants, learn_from (null: none)
+  json annotations;   ///< job_record.hpp: series, plants, learn_from (null: none)
+  std::string owner;  ///< the tenant that submitted it (access.hpp); "": admin's only
   std::shared_ptr<const codec::ToolpathJob> toolpath;  ///< a toolpath job's plan, until it ran
 };
 
@@ -107,6 +108,7 @@ void JobManager::restore(const std::vector<json>& outcomes, const std::vector<js
       entry->has_result = stored.value("result_available", false);
       entry->progress = stored.value("progress", 1.0);
       entry->outcome = stored;
+      entry->owner = stored.value("owner", std::string());
       entry->result_checksum = stored.value("result_checksum", std::string());
       entry->stored_bytes = store_.finished_bytes(entry->id);
       entry->finished_ms = stored.value("finished_ms", entry->created_ms);
@@ -133,6 +135,7 @@ void JobManager::restore(const std::vector<json>& outcomes, const std::vector<js
       continue;
     }
     entry->annotations = record->value("annotations", json());
+    entry->owner = record->value("owner", std::string());
     try {
       auto job = std::make_shared<CompensationJob>(job_from_record(*record));
       entry->toolpath = toolpath_from_record(*record);
@@ -157,6 +160,7 @@ void JobManager::restore(const std::vector<json>& outcomes, const std::vector<js
           {"error",
            {{"code", "requeue_failed"},
             {"message", std::string("could not re-queue after a restart: ") + error.what()}}}};
+      if (!entry->owner.empty()) entry->outcome["owner"] = entry->owner;
       json stored = entry->outcome;
       stored["created_ms"] = entry->created_ms;
       try {
@@ -211,6 +215,7 @@ SubmitOutcome JobManager::submit(const json& body, const json& plants, Compensat
     annotations["iteration"] = 0;
   }
   entry->annotations = annotations;
+  entry->owner = extra.value("owner", std::string());
   json record = std::move(extra);
   record["id"] = entry->id;
   record["created_ms"] = entry->created_ms;
@@ -324,6 +329,7 @@ void JobManager::finish(const std::shared_ptr<Entry>& entry, JobStatus status, j
                         std::shared_ptr<const json> result) {
   outcome["status"] = status_name(status);
   outcome["result_available"] = result != nullptr;
+  if (!entry->owner.empty()) outcome["owner"] = entry->owner;
   const std::int64_t finished_ms = now_unix_ms();
   json stored = outcome;
   stored["created_ms"] = entry->created_ms;
@@ -472,6 +478,7 @@ json JobManager::view_locked(const Entry& entry) const {
                {"created_at", iso8601_utc(entry.created_ms)},
                {"axes", axes_names_json(entry.axis_names)},
                {"result_available", false}};
+  if (!entry.owner.empty()) view["owner"] = entry.owner;
   if (entry.job) view["limits"] = limits_json(entry.job->limits);
   if (entry.status == JobStatus::kRunning) {
     view["started_at"] = iso8601_utc(entry.started_ms);
@@ -500,11 +507,20 @@ std::optional<json> JobManager::view(const std::string& id) const {
   return view_locked(*found->second);
 }
 
-std::vector<json> JobManager::list(std::size_t limit) const {
+std::optional<std::string> JobManager::owner(const std::string& id) const {
+  const std::lock_guard lock(mutex_);
+  const auto found = entries_.find(id);
+  if (found == entries_.end()) return std::nullopt;
+  return found->second->owner;
+}
+
+std::vector<json> JobManager::list(std::size_t limit, const Caller& caller) const {
   const std::lock_guard lock(mutex_);
   std::vector<const Entry*> ordered;
   ordered.reserve(entries_.size());
-  for (const auto& [id, entry] : entries_) ordered.push_back(entry.get());
+  for (const auto& [id, entry] : entries_) {
+    if (caller.sees(entry->owner)) ordered.push_back(entry.get());
+  }
   std::sort(ordered.begin(), ordered.end(), [](const Entry* a, const Entry* b) {
     if (a->created_ms != b->created_ms) return a->created_ms > b->created_ms;
     return a->sequence > b->sequence;

@@ -48,7 +48,8 @@ HttpResponse queue_job(const Context& context, const json& body, QueuedJobExtras
   const codec::VersionedPlantResolver resolve =
       [&](const codec::PlantReference& reference) -> std::optional<PlantModel> {
     const std::string& id = reference.id;
-    if (const auto entry = context.plants.find(id)) {
+    // Another tenant's plant is not there for this caller (404, as for GET /plants/{id}).
+    if (const auto entry = context.plants.find(id); entry && context.caller.sees(entry->owner)) {
       const int number = reference.version
                              ? *reference.version
                              : newest_seen.try_emplace(id, entry->newest_version()).first->second;
@@ -163,6 +164,7 @@ HttpResponse queue_job(const Context& context, const json& body, QueuedJobExtras
   }
   record_extra["plant_versions"] = std::move(versions);
   record_extra["annotations"] = std::move(annotations);
+  if (!context.caller.tenant.empty()) record_extra["owner"] = context.caller.tenant;
   const SubmitOutcome outcome =
       context.jobs.submit(stored_body, plants, std::move(job), std::move(record_extra), toolpath);
   if (outcome.kind != SubmitOutcome::Kind::kAccepted) return queue_refusal(outcome);
@@ -180,7 +182,7 @@ HttpResponse list_jobs(const Context& context, const Target& target) {
     return invalid("invalid_query", error);
   }
   json jobs = json::array();
-  for (json& view : context.jobs.list(limit)) jobs.push_back(std::move(view));
+  for (json& view : context.jobs.list(limit, context.caller)) jobs.push_back(std::move(view));
   return json_response(200, {{"jobs", std::move(jobs)}});
 }
 

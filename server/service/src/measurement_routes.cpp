@@ -15,7 +15,7 @@ using nlohmann::json;
 std::optional<ExecutedJob> find_executed_job(const Context& context, const std::string& job_id,
                                              const std::string& field, HttpResponse& error) {
   const auto status = context.jobs.status(job_id);
-  if (!status) {
+  if (!status || !context.caller.sees(context.jobs.owner(job_id).value_or(""))) {
     error = field.empty()
                 ? not_found("job", job_id)
                 : error_response(400, "invalid_field", field, "no job with id '" + job_id + "'");

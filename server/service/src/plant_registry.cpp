@@ -16,6 +16,7 @@ nlohmann::json record_to_json(const PlantEntry& entry) {
   object["created_at"] = entry.created_at;
   if (entry.measurement) object["fit"] = entry.measurement->fit;
   object["version"] = entry.newest_version();
+  if (!entry.owner.empty()) object["owner"] = entry.owner;
   return object;
 }
 
@@ -78,6 +79,7 @@ void PlantRegistry::restore(const std::vector<nlohmann::json>& records,
       entry->id = stored.at("id").get<std::string>();
       entry->created_ms = stored.value("created_ms", std::int64_t{0});
       entry->created_at = stored.value("created_at", iso8601_utc(entry->created_ms));
+      entry->owner = stored.value("owner", std::string());
       nlohmann::json plant = {{"model", stored.at("model")}};
       if (stored.contains("name")) plant["name"] = stored["name"];
       entry->record = codec::plant_from_json(plant);
@@ -126,9 +128,10 @@ void PlantRegistry::restore_versions(const std::vector<nlohmann::json>& records,
 
 std::shared_ptr<const PlantEntry> PlantRegistry::add(
     codec::PlantRecord record, std::optional<std::string> id,
-    std::shared_ptr<const PlantMeasurement> measurement) {
+    std::shared_ptr<const PlantMeasurement> measurement, std::string owner) {
   auto entry = std::make_shared<PlantEntry>();
   entry->id = id ? *id : new_id();
+  entry->owner = std::move(owner);
   entry->created_ms = now_unix_ms();
   entry->created_at = iso8601_utc(entry->created_ms);
   entry->record = std::move(record);

@@ -68,7 +68,8 @@ HttpResponse store_measured(const Context& context, std::string name, codec::Mea
   auto measurement = std::make_shared<PlantMeasurement>();
   measurement->fit = codec::fit_quality_to_json(plant);
   measurement->frf = std::move(plant.measurement);
-  return created(context.plants.add(std::move(record), std::nullopt, std::move(measurement)));
+  return created(context.plants.add(std::move(record), std::nullopt, std::move(measurement),
+                                    context.caller.tenant));
 }
 
 bool query_flag(const Target& target, const std::string& key) {
@@ -165,12 +166,14 @@ HttpResponse post_plant(const Context& context, const HttpRequest& request, cons
   } catch (const std::exception& invalid_plant) {
     return invalid("invalid_field", invalid_plant);
   }
-  return created(context.plants.add(std::move(record)));
+  return created(context.plants.add(std::move(record), std::nullopt, {}, context.caller.tenant));
 }
 
 HttpResponse list_plants(const Context& context) {
   json plants = json::array();
-  for (const auto& entry : context.plants.list()) plants.push_back(entry->record_json);
+  for (const auto& entry : context.plants.list()) {
+    if (context.caller.sees(entry->owner)) plants.push_back(entry->record_json);
+  }
   return json_response(200, {{"plants", std::move(plants)}});
 }
 

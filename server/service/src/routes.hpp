@@ -7,6 +7,7 @@
 #include <string_view>
 
 #include "measurement_analysis.hpp"
+#include "quell/service/access.hpp"
 #include "quell/service/http_message.hpp"
 #include "quell/service/job_manager.hpp"
 #include "quell/service/measurement_registry.hpp"
@@ -21,6 +22,7 @@ struct Context {
   PlantRegistry& plants;
   JobManager& jobs;
   MeasurementRegistry& measurements;
+  const Caller& caller;  ///< who asks: new jobs and plants are its, lists show what it sees
 };
 
 // plant_routes.cpp

@@ -49,7 +49,7 @@ json series_job(const Context& context, const json& view) {
 
 std::map<std::string, std::vector<json>> all_series(const Context& context) {
   std::map<std::string, std::vector<json>> series;
-  for (json& view : context.jobs.list(std::numeric_limits<std::size_t>::max())) {
+  for (json& view : context.jobs.list(std::numeric_limits<std::size_t>::max(), context.caller)) {
     series[series_of(view)].push_back(std::move(view));
   }
   for (auto& [id, views] : series) {

@@ -17,19 +17,6 @@ namespace {
 
 using nlohmann::json;
 
-bool constant_time_equal(std::string_view a, std::string_view b) {
-  // Touches every byte of the longer string whatever matches, so the time says nothing about
-  // how much of a guess was right (the length of the token may leak; it is not the secret).
-  const std::size_t n = std::max(a.size(), b.size());
-  unsigned char difference = a.size() == b.size() ? 0 : 1;
-  for (std::size_t i = 0; i < n; ++i) {
-    const unsigned char x = i < a.size() ? static_cast<unsigned char>(a[i]) : 0;
-    const unsigned char y = i < b.size() ? static_cast<unsigned char>(b[i]) : 0;
-    difference |= static_cast<unsigned char>(x ^ y);
-  }
-  return difference == 0;
-}
-
 bool is_json_media_type(std::optional<std::string_view> content_type) {
   if (!content_type) return false;
   std::string type(content_type->substr(0, content_type->find(';')));
@@ -122,15 +109,30 @@ void Service::record(const std::string& method, const std::string& target,
 }
 
 HttpResponse Service::handle(const HttpRequest& request) {
+  Authorization access;
+  try {
+    access = authorize(request);
+  } catch (const std::exception& error) {
+    log_line("error", {{"event", "authorize_failed"}, {"message", error.what()}});
+    access.refusal = error_response(500, "internal", "", "internal error");
+  }
+  if (access.refusal) {
+    access.refusal->route = "unauthorized";
+    return std::move(*access.refusal);
+  }
+  return handle_as(request, access.caller);
+}
+
+HttpResponse Service::handle_as(const HttpRequest& request, const Caller& caller) {
   try {
     if (request.method == "HEAD") {  // every GET route: its status and headers, no body
       HttpRequest get = request;
       get.method = "GET";
-      HttpResponse response = route(get);
+      HttpResponse response = route(get, caller);
       response.head_only = true;
       return response;
     }
-    return route(request);
+    return route(request, caller);
   } catch (const store::StorageError& error) {
     return storage_refusal(error, request.target);
   } catch (const store::DamagedFile& error) {
@@ -153,7 +155,9 @@ HttpResponse Service::handle(const HttpRequest& request) {
 
 HttpResponse Service::submit_job(const nlohmann::json& body) {
   try {
-    const routes::Context context{config_, plants_, jobs_, measurements_};
+    // DDS has no tenants: its jobs are admin's (DDS Security guards that front).
+    const Caller admin;
+    const routes::Context context{config_, plants_, jobs_, measurements_, admin};
     return routes::submit_job(context, body);
   } catch (const store::StorageError& error) {
     return storage_refusal(error, "dds request");
@@ -163,7 +167,7 @@ HttpResponse Service::submit_job(const nlohmann::json& body) {
   }
 }
 
-HttpResponse Service::route(const HttpRequest& request) {
+HttpResponse Service::route(const HttpRequest& request, const Caller& caller) {
   const Target target = parse_target(request.target);
   if (!target.valid) {
     HttpResponse response = error_response(400, "invalid_target", "", "malformed request target");
@@ -172,7 +176,7 @@ HttpResponse Service::route(const HttpRequest& request) {
   }
   const std::vector<std::string>& s = target.segments;
   const std::string& method = request.method;
-  const routes::Context context{config_, plants_, jobs_, measurements_};
+  const routes::Context context{config_, plants_, jobs_, measurements_, caller};
 
   auto health = [&] {
     const JobGauges gauges = jobs_.gauges();
@@ -228,6 +232,8 @@ HttpResponse Service::route(const HttpRequest& request) {
     match = {"/api/v1/health", {"GET"}};
   } else if (n == 1 && r[0] == "metrics") {
     match = {"/api/v1/metrics", {"GET"}};
+  } else if (n == 1 && r[0] == "whoami") {
+    match = {"/api/v1/whoami", {"GET"}};
   } else if (n == 1 && r[0] == "plants") {
     match = {"/api/v1/plants", {"GET", "POST"}};
   } else if (n == 2 && r[0] == "plants") {
@@ -268,19 +274,6 @@ HttpResponse Service::route(const HttpRequest& request) {
     if (std::find(match.methods.begin(), match.methods.end(), method) == match.methods.end()) {
       return method_not_allowed(match.methods);
     }
-    const bool write = method == "POST" || method == "DELETE";
-    if (write && config_.token) {
-      const auto authorization = request.header("authorization");
-      const std::string_view prefix = "Bearer ";
-      const bool ok = authorization && authorization->starts_with(prefix) &&
-                      constant_time_equal(authorization->substr(prefix.size()), *config_.token);
-      if (!ok) {
-        HttpResponse refused = error_response(401, "unauthorized", "",
-                                              "this write needs Authorization: Bearer <token>");
-        refused.headers.emplace_back("WWW-Authenticate", "Bearer");
-        return refused;
-      }
-    }
     if (method == "POST") {
       // POST /plants also takes a measured FRF as CSV text, measurements a CSV table.
       const bool csv_allowed =
@@ -306,12 +299,26 @@ HttpResponse Service::route(const HttpRequest& request) {
                                                   : "job",
                                r[1]);
     }
+    // Another tenant's job or plant does not exist for this caller: 404, as for a wrong id.
+    if (n >= 2 && r[0] == "jobs" && !caller.sees(jobs_.owner(r[1]).value_or(""))) {
+      return routes::not_found("job", r[1]);
+    }
+    if (n >= 2 && r[0] == "plants") {
+      const auto plant = plants_.find(r[1]);
+      if (plant && !caller.sees(plant->owner)) return routes::not_found("plant", r[1]);
+    }
     if (n >= 4 && r[2] == "measurements" && !store::Store::is_safe_id(r[3])) {
       return routes::not_found("measurement", r[3]);
     }
     const std::string& route = match.route;
     if (route == "/api/v1/health") return health();
     if (route == "/api/v1/metrics") return metrics();
+    if (route == "/api/v1/whoami") {
+      // The dashboard shows who it is signed in as.
+      return json_response(200, {{"access", config_.tenants.empty() ? "open" : "tokens"},
+                                 {"tenant", caller.tenant.empty() ? json() : json(caller.tenant)},
+                                 {"admin", caller.admin}});
+    }
     if (route == "/api/v1/plants") {
       return method == "POST" ? routes::post_plant(context, request, target)
                               : routes::list_plants(context);

@@ -1,6 +1,6 @@
 // One job: live progress while it runs, then its result as plots and a metrics table.
 
-import { api, API } from '../api.js';
+import { api, API, authFetch } from '../api.js';
 import { h, shortId, chip, progressBar, timeAgo, errorBox, num, microns, factorText, isFinished, verdict } from '../format.js';
 import { derivatives, decimateMinMax, solverStatus } from '../model.js';
 import { PlotGroup, linePlot, xyPlot, COLORS } from '../plots.js';
@@ -79,7 +79,7 @@ function renderHead(head, job, id, refresh) {
 
 // CSV needs `Accept: text/csv`, which a plain link cannot send: fetch it and save the blob.
 async function downloadCsv(id) {
-  const response = await fetch(`${API}/jobs/${encodeURIComponent(id)}/result`, { headers: { Accept: 'text/csv' } });
+  const response = await authFetch(`${API}/jobs/${encodeURIComponent(id)}/result`, { headers: { Accept: 'text/csv' } });
   if (!response.ok) { alert(`CSV download failed: HTTP ${response.status}`); return; }
   const blob = await response.blob();
   const url = URL.createObjectURL(blob);

@@ -20,6 +20,9 @@ struct HttpLimits {
   std::chrono::seconds idle_timeout{75};     ///< between requests on a kept-alive connection
   std::chrono::seconds write_timeout{60};    ///< to write one response
   std::size_t pipeline_depth = 8;            ///< requests read ahead of their responses
+  /// Open connections; one more is answered 503 and closed (each holds up to a body of
+  /// max_body_bytes while it is read, so this bounds the memory of connections).
+  std::size_t max_connections = 256;
 };
 
 struct ServerOptions {

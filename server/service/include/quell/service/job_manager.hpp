@@ -26,6 +26,7 @@
 #include "quell/codec/enums.hpp"
 #include "quell/codec/toolpath_codec.hpp"
 #include "quell/job.hpp"
+#include "quell/service/access.hpp"
 #include "quell/service/metrics.hpp"
 #include "quell/service/service_config.hpp"
 #include "quell/service/solver.hpp"
@@ -77,7 +78,7 @@ class JobManager {
   /// Queues a validated job. `body` is the C2 JSON as received and `plants` the stored plants
   /// it refers to ({"id": C1}), so that a restart can re-run it even if a plant is deleted.
   /// `extra` adds members to the stored record (job_record.hpp: plant_versions, learning,
-  /// annotations); annotations without a series make the job the root of its own series.
+  /// annotations, owner); annotations without a series make the job the root of its own series.
   /// `toolpath`: the read and planned toolpath of a C2 toolpath job (its result gets the
   /// "toolpath" section), null for other jobs.
   SubmitOutcome submit(const nlohmann::json& body, const nlohmann::json& plants,
@@ -89,8 +90,10 @@ class JobManager {
 
   /// {"id", "status", "progress", "created_at", "axes": [{"name", "rms_error"...}], ...}.
   std::optional<nlohmann::json> view(const std::string& id) const;
-  /// Newest first, at most `limit`.
-  std::vector<nlohmann::json> list(std::size_t limit) const;
+  /// Newest first, at most `limit`, of the jobs `caller` sees (access.hpp).
+  std::vector<nlohmann::json> list(std::size_t limit, const Caller& caller = {}) const;
+  /// The tenant that submitted job `id` ("" for none), or nullopt for an unknown id.
+  std::optional<std::string> owner(const std::string& id) const;
   /// Queued: cancelled now. Running: cancelled at core's next check, or when it returns (the
   /// result is then discarded). Finished: unchanged.
   CancelOutcome cancel(const std::string& id);

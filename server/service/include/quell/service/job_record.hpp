@@ -7,7 +7,8 @@
 //          "plants": {"<id>": C1} (newest version used; kept for records of older builds),
 //          "plant_versions"?: {"<id>": {"<v>": C1}},
 //          "learning"?: [LearningStep JSON or null per axis],
-//          "annotations"?: see annotate_view}
+//          "annotations"?: see annotate_view,
+//          "owner"?: the submitting tenant (access.hpp); absent: admin's only}
 #pragma once
 
 #include <nlohmann/json.hpp>

@@ -39,6 +39,7 @@ struct PlantEntry {
   std::string id;
   std::string created_at;  ///< ISO 8601 UTC
   std::int64_t created_ms = 0;
+  std::string owner;  ///< the tenant that posted it ("" before tenants: admin's only)
   /// name and the newest version's model (version 1: the fitted one when identified)
   codec::PlantRecord record;
   /// {"id", "created_at", "name"?, "model", "fit"?, "version"}: what POST and GET /plants
@@ -76,10 +77,11 @@ class PlantRegistry {
 
   /// Stores a validated plant under a new id (or `id` when given, replacing an existing one
   /// with all its versions: it starts again at version 1). Written to disk before it becomes
-  /// visible.
+  /// visible. `owner`: the tenant that posted it (access.hpp), "" for none.
   std::shared_ptr<const PlantEntry> add(codec::PlantRecord record,
                                         std::optional<std::string> id = std::nullopt,
-                                        std::shared_ptr<const PlantMeasurement> measurement = {});
+                                        std::shared_ptr<const PlantMeasurement> measurement = {},
+                                        std::string owner = {});
 
   /// Stores `model` as the next version of plant `id` (durable before it is visible); the
   /// new version number, or nullopt when the plant no longer exists.

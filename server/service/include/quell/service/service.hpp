@@ -28,8 +28,17 @@ class Service {
   /// Returns messages worth logging (skipped files, re-queued jobs).
   std::vector<std::string> start();
 
-  /// Routes one request. Never throws: failures become JSON error responses.
+  /// Routes one request as the tenant its Authorization header names (401/403 when it may
+  /// not). Never throws: failures become JSON error responses.
   HttpResponse handle(const HttpRequest& request);
+  /// Routes one request as `caller`, without looking at its headers (in-process callers).
+  HttpResponse handle_as(const HttpRequest& request, const Caller& caller);
+
+  /// Checks a request's method, target and headers only, so that the HTTP layer can refuse
+  /// before it reads (or asks for, Expect: 100-continue) a body.
+  Authorization authorize(const HttpRequest& head) const {
+    return service::authorize(config_.tenants, head);
+  }
 
   /// Queues a parsed C2 job exactly as POST /api/v1/jobs does (same validation, same queue,
   /// same responses); for fronts that are not HTTP (DDS). Never throws.
@@ -53,7 +62,7 @@ class Service {
   JobManager& jobs() { return jobs_; }
 
  private:
-  HttpResponse route(const HttpRequest& request);
+  HttpResponse route(const HttpRequest& request, const Caller& caller);
 
   const ServiceConfig config_;
   const std::chrono::steady_clock::time_point started_;

@@ -7,6 +7,9 @@
 #include <filesystem>
 #include <optional>
 #include <string>
+#include <vector>
+
+#include "quell/service/access.hpp"
 
 namespace quell::service {
 
@@ -36,11 +39,12 @@ struct Retention {
 };
 
 struct ServiceConfig {
-  std::filesystem::path data_dir;    ///< plants, jobs, results (quell::store layout)
-  std::filesystem::path web_root;    ///< dashboard files served at "/"; may not exist
-  int workers = 1;                   ///< solver threads; 0 accepts jobs but runs none
-  std::size_t queue_capacity = 64;   ///< queued (not yet running) jobs; 503 above
-  std::optional<std::string> token;  ///< bearer token required for POST/DELETE when set
+  std::filesystem::path data_dir;   ///< plants, jobs, results (quell::store layout)
+  std::filesystem::path web_root;   ///< dashboard files served at "/"; may not exist
+  int workers = 1;                  ///< solver threads; 0 accepts jobs but runs none
+  std::size_t queue_capacity = 64;  ///< queued (not yet running) jobs; 503 above
+  /// Who may call (access.hpp); empty: open to anyone who reaches the port.
+  std::vector<Tenant> tenants;
   bool fsync = true;  ///< fsync every stored file; off: safe against crashes, not power loss
   ServiceLimits limits;
   Retention retention;
