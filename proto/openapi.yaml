@@ -36,6 +36,8 @@ info:
     Without tenants the service is open.
 servers:
   - url: http://127.0.0.1:8080/api/v1
+  - url: https://127.0.0.1:8080/api/v1
+    description: with --tls-cert and --tls-key
 security: [{bearer: []}, {}]
 components:
   securitySchemes:

@@ -115,6 +115,8 @@ Commands:
       --token-file FILE           One token (plain text) for a tenant "admin" with every scope.
       --allow-remote-without-token  Allow a non-loopback --listen without a token.
       --max-connections N         Open connections; beyond, 503 and close (default 256).
+      --tls-cert FILE             Serve HTTPS only, with this PEM certificate chain
+      --tls-key FILE              and this PEM private key (both or neither).
       --web-root DIR              Dashboard files served at / (default: the source tree's web/).
       --grace-seconds S           How long SIGTERM waits for running jobs (default 30).
       --max-body-bytes N          Largest request body (default 67108864).
@@ -137,7 +139,8 @@ Commands:
                                   with the identity in DIR (proto/security/make_identities.sh).
       --dds-stream-timeout S      Close a stream that sent nothing for S seconds (default 10).
       --config FILE               JSON file with the same settings (keys: listen, data, workers,
-                                  queue_capacity, tokens, token_file, max_connections,
+                                  queue_capacity, tokens, token_file, max_connections, tls_cert,
+                                  tls_key,
                                   allow_remote_without_token,
                                   web_root, grace_seconds, max_body_bytes, max_samples,
                                   max_job_bytes, retention_max_jobs, retention_max_bytes,

@@ -99,6 +99,9 @@ int run_serve(std::span<const std::string> args, std::ostream& out, std::ostream
       }
       config.tenants.push_back(std::move(admin));
     }
+    if (options.tls_cert.empty() != options.tls_key.empty()) {
+      throw UsageError("--tls-cert and --tls-key go together");
+    }
     bool loopback = false;
     try {
       loopback = http::is_loopback_host(options.host);
@@ -154,6 +157,8 @@ int run_serve(std::span<const std::string> args, std::ostream& out, std::ostream
         .grace = std::chrono::milliseconds(static_cast<long long>(options.grace_seconds * 1e3))};
     server_options.limits.max_body_bytes = options.max_body_bytes;
     server_options.limits.max_connections = options.max_connections;
+    server_options.tls_cert = options.tls_cert;
+    server_options.tls_key = options.tls_key;
     http::Server server(server_options, service);
     // After the HTTP server (which owns the signal handling), so that it is deleted first:
     // SIGINT/SIGTERM delete the DDS participant and leave nothing in /dev/shm.

@@ -88,6 +88,9 @@ const std::map<std::string, Setter>& setters() {
        }},
       {"token_file",
        [](ServeOptions& o, const std::string&, const std::string& v) { o.token_file = v; }},
+      {"tls_cert",
+       [](ServeOptions& o, const std::string&, const std::string& v) { o.tls_cert = v; }},
+      {"tls_key", [](ServeOptions& o, const std::string&, const std::string& v) { o.tls_key = v; }},
       {"tokens", [](ServeOptions& o, const std::string&, const std::string& v) { o.tokens = v; }},
       {"max_connections",
        [](ServeOptions& o, const std::string& n, const std::string& v) {
@@ -192,8 +195,9 @@ void apply_config(const fs::path& path, ServeOptions& options) {
     }
     // Relative paths in a config file are relative to the file, not to the working directory.
     const bool is_path = key == "data" || key == "token_file" || key == "tokens" ||
-                         key == "web_root" || key == "seed_plants" || key == "seed_job" ||
-                         key == "dds_qos" || key == "dds_security";
+                         key == "tls_cert" || key == "tls_key" || key == "web_root" ||
+                         key == "seed_plants" || key == "seed_job" || key == "dds_qos" ||
+                         key == "dds_security";
     if (is_path && fs::path(text_value).is_relative()) {
       text_value = (path.parent_path() / text_value).string();
     }

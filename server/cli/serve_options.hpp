@@ -18,7 +18,9 @@ struct ServeOptions {
   std::size_t queue_capacity = 64;
   std::optional<std::filesystem::path> token_file;  ///< one admin tenant (access.hpp)
   std::optional<std::filesystem::path> tokens;      ///< --tokens: the tenants file
-  std::size_t max_connections = 256;  ///< open connections; beyond: 503 and closed
+  std::size_t max_connections = 256;                ///< open connections; beyond: 503 and closed
+  std::filesystem::path tls_cert;  ///< --tls-cert: PEM chain; with tls_key, HTTPS only
+  std::filesystem::path tls_key;   ///< --tls-key: PEM private key
   bool allow_remote_without_token = false;
   std::filesystem::path web_root;  ///< --web-root; default: the source tree's web/
   double grace_seconds = 30;       ///< SIGTERM waits this long for running jobs, s

@@ -3,6 +3,7 @@
 #include <atomic>
 #include <cmath>
 #include <csignal>
+#include <cstdlib>
 #include <fstream>
 #include <iomanip>
 #include <iostream>
@@ -338,6 +339,8 @@ int run_rest(const ControllerOptions& options) {
   o.send_delay = options.report_delay;
   o.report_json = options.series_json;
   o.wait_s = std::max(options.wait_s, 60.0);
+  // From the environment, not the command line (which other users can read in ps).
+  if (const char* token = std::getenv("QUELL_TOKEN")) o.token = token;
   return run_rest_series(o, std::cout);
 }
 

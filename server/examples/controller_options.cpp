@@ -76,6 +76,8 @@ A learning series over REST (instead of DDS; needs --simulate-plant):
   --report-delay          Measurements state their delay (--delay-samples) instead of
                           leaving it to the service's estimate.
   --series-json FILE      Write the runs (job and measurement ids, errors) as JSON.
+  With QUELL_TOKEN set in the environment, REST requests carry it as the bearer token (a
+  tenant with the read and submit scopes of quell serve --tokens).
 )";
 }
 

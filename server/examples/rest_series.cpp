@@ -23,12 +23,15 @@ struct RestError : std::runtime_error {
 
 class Api {
  public:
-  Api(std::string host, std::uint16_t port) : host_(std::move(host)), port_(port) {}
+  Api(std::string host, std::uint16_t port, const std::string& token)
+      : host_(std::move(host)), port_(port) {
+    headers_.emplace_back("Content-Type", "application/json");
+    if (!token.empty()) headers_.emplace_back("Authorization", "Bearer " + token);
+  }
 
   json call(const std::string& method, const std::string& target, const json& body, int expected) {
     const client::Response r =
-        client::request(host_, port_, method, target, body.is_null() ? "" : body.dump(),
-                        {{"Content-Type", "application/json"}});
+        client::request(host_, port_, method, target, body.is_null() ? "" : body.dump(), headers_);
     if (r.status != expected)
       throw RestError(method + " " + target + " answered " + std::to_string(r.status) + ": " +
                       r.body.substr(0, 400));
@@ -38,6 +41,7 @@ class Api {
  private:
   std::string host_;
   std::uint16_t port_;
+  client::Headers headers_;
 };
 
 json wait_for_job(Api& api, const std::string& id, double wait_s) {
@@ -63,7 +67,7 @@ double rms_difference(const std::vector<double>& a, const std::vector<double>& b
 }  // namespace
 
 int run_rest_series(const RestSeriesOptions& o, std::ostream& log) {
-  Api api(o.host, o.port);
+  Api api(o.host, o.port, o.token);
   std::ifstream file(o.job);
   if (!file) {
     log << "quell-controller: cannot read " << o.job << "\n";

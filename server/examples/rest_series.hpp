@@ -28,6 +28,7 @@ struct RestSeriesOptions {
   bool send_delay = false;            ///< --report-delay: the measurement says its delay
   std::optional<std::filesystem::path> report_json;  ///< per run: ids and errors
   double wait_s = 120;                               ///< for each job to finish
+  std::string token;  ///< bearer token of a tenant with read and submit ($QUELL_TOKEN)
 };
 
 /// Runs the series; prints one line per run to `log`. Returns 0, or 1 when a job or a

@@ -9,4 +9,7 @@ target_include_directories(quell_http
   PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_compile_features(quell_http PUBLIC cxx_std_20)
-target_link_libraries(quell_http PUBLIC quell::service PRIVATE Boost::headers quell_warnings)
+# HTTPS (--tls-cert, --tls-key): Beast's ssl_stream over OpenSSL.
+find_package(OpenSSL REQUIRED COMPONENTS SSL)
+target_link_libraries(quell_http PUBLIC quell::service
+  PRIVATE Boost::headers OpenSSL::SSL OpenSSL::Crypto quell_warnings)

@@ -33,6 +33,8 @@ add_executable(quell_integration_tests
   http_details_test.cpp
   storage_test.cpp
   retention_test.cpp
+  result_streaming_test.cpp
+  tls_test.cpp
   budget_test.cpp)
 # quell::core: learning_api_test simulates the "true" machine (discretize_zoh, simulate).
 target_link_libraries(quell_integration_tests PRIVATE quell_test_server quell::core GTest::gmock

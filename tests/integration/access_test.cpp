@@ -32,6 +32,13 @@ fs::path write_tokens(const fs::path& dir) {
   return path;
 }
 
+// --token-file: the one token of older setups (tenant "admin"), so that these tests also run
+// against a build before tenants (QUELL_TEST_SERVER) and show what it did.
+std::vector<std::string> admin_token_args(const fs::path& dir) {
+  std::ofstream(dir / "token") << "ops-token-0123456789\n";
+  return {"--token-file", (dir / "token").string()};
+}
+
 std::vector<std::string> job_ids(const client::Response& list) {
   std::vector<std::string> ids;
   const json parsed = json::parse(list.body);
@@ -43,7 +50,7 @@ TEST(AccessTest, RefusedOnTheHeadersBeforeTheBody) {
   // Before: the 401 came only after the whole body (up to 64 MB) was read, so this request,
   // whose body never comes, waited for the 30 s read timeout.
   TempDir dir;
-  ServerProcess server(dir.path() / "data", {"--tokens", write_tokens(dir.path()).string()});
+  ServerProcess server(dir.path() / "data", admin_token_args(dir.path()));
   ASSERT_TRUE(server.started());
   for (const std::string& authorization :
        {std::string(), std::string("Authorization: Bearer wrong-token-0123456789\r\n")}) {
@@ -63,7 +70,7 @@ TEST(AccessTest, NoContinueForAnUnauthorizedBody) {
   // the body (8 such uploads took the server from 16 to 485 MB); this client skips a 100 and
   // then waited for a final answer that never came.
   TempDir dir;
-  ServerProcess server(dir.path() / "data", {"--tokens", write_tokens(dir.path()).string()});
+  ServerProcess server(dir.path() / "data", admin_token_args(dir.path()));
   ASSERT_TRUE(server.started());
   const std::string head =
       "POST /api/v1/jobs HTTP/1.1\r\nHost: q\r\nContent-Type: application/json\r\n"
@@ -91,7 +98,7 @@ TEST(AccessTest, NoContinueForAnUnauthorizedBody) {
   client::Connection connection("127.0.0.1", server.port(), 5s);
   connection.send_raw(
       "POST /api/v1/jobs HTTP/1.1\r\nHost: q\r\nContent-Type: application/json\r\n"
-      "Expect: 100-continue\r\nAuthorization: Bearer cam-token-0123456789\r\nContent-Length: " +
+      "Expect: 100-continue\r\nAuthorization: Bearer ops-token-0123456789\r\nContent-Length: " +
       std::to_string(body.size()) + "\r\n\r\n");
   connection.send_raw(body);
   EXPECT_EQ(connection.read_response().status, 202);

@@ -7,6 +7,7 @@
 # run 0 is worse than 30 um on both axes (the model is off: 124 / 65 um in
 # tests/reference/learning_reference.json), run 2 is within 1.5x of FBS on the true plant there
 # (0.380 / 0.936 um), no run is worse than the one before, and the series lists the 3 jobs.
+# With a token (--token-file, issue 18): the controller sends $QUELL_TOKEN on every request.
 #
 #   rest_series_test.sh QUELL QUELL_CONTROLLER REPO_ROOT NODE
 set -euo pipefail
@@ -19,7 +20,9 @@ cleanup() {
   rm -rf "$dir"
 }
 trap cleanup EXIT
-start_quell "$quell" "$dir" --workers 1 --preload-seed \
+printf 'series-test-token-0123456789\n' >"$dir/token"
+export QUELL_TOKEN=series-test-token-0123456789
+start_quell "$quell" "$dir" --workers 1 --token-file "$dir/token" --preload-seed \
   --seed-plants "$repo/tests/integration/data/seed_table1_plants.json" \
   --seed-job "$repo/tests/data/seed_butterfly_job.json"
 "$controller" --rest "${url#http://}" --job "$repo/tests/data/seed_butterfly_job.json" \
@@ -45,7 +48,7 @@ runs[2].axes.forEach((a, i) => {
 });
 runs.forEach((r) => { if (r.delay.samples !== 3) fail(`run ${r.run}: delay ${JSON.stringify(r.delay)}`); });
 const http = require('http');
-http.get(`${url}/api/v1/series/${runs[0].job_id}`, (res) => {
+http.get(`${url}/api/v1/series/${runs[0].job_id}`, { headers: { Authorization: `Bearer ${process.env.QUELL_TOKEN}` } }, (res) => {
   let body = '';
   res.on('data', (c) => { body += c; });
   res.on('end', () => {

@@ -69,7 +69,7 @@ ServerProcess::ServerProcess(const fs::path& data, std::vector<std::string> args
     close(out_pipe[0]);
     return;
   }
-  // The first line says where it listens: "quell: listening on http://127.0.0.1:PORT".
+  // The first line says where it listens: "quell: listening on http(s)://127.0.0.1:PORT".
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
   while (banner_.find('\n') == std::string::npos && std::chrono::steady_clock::now() < deadline) {
     pollfd fd{out_pipe[0], POLLIN, 0};
@@ -80,10 +80,12 @@ ServerProcess::ServerProcess(const fs::path& data, std::vector<std::string> args
     banner_.append(chunk, static_cast<std::size_t>(got));
   }
   close(out_pipe[0]);
-  const std::string marker = "listening on http://127.0.0.1:";
-  const std::size_t at = banner_.find(marker);
-  if (at != std::string::npos)
-    port_ = static_cast<std::uint16_t>(std::stoi(banner_.substr(at + marker.size())));
+  for (const std::string marker :
+       {"listening on http://127.0.0.1:", "listening on https://127.0.0.1:"}) {  // --tls-cert
+    const std::size_t at = banner_.find(marker);
+    if (at != std::string::npos)
+      port_ = static_cast<std::uint16_t>(std::stoi(banner_.substr(at + marker.size())));
+  }
 }
 
 ServerProcess::~ServerProcess() {

@@ -11,11 +11,14 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <type_traits>
+#include <variant>
 
 #include <boost/asio/dispatch.hpp>
 #include <boost/asio/post.hpp>
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
+#include <boost/beast/ssl.hpp>
 
 namespace quell::http {
 namespace {
@@ -25,7 +28,10 @@ namespace bhttp = beast::http;
 namespace net = boost::asio;
 using tcp = net::ip::tcp;
 using Clock = std::chrono::steady_clock;
-using Response = bhttp::response<bhttp::string_body>;
+using StringResponse = bhttp::response<bhttp::string_body>;
+// A stored result streamed from its file (Beast reads it in 4 KB pieces as the socket drains).
+using FileResponse = bhttp::response<bhttp::file_body>;
+using Response = std::variant<StringResponse, FileResponse>;
 
 std::string lower(std::string_view text) {
   std::string out(text);
@@ -34,20 +40,45 @@ std::string lower(std::string_view text) {
   return out;
 }
 
+template <class Message>
+void set_head(Message& message, const service::HttpResponse& from, bool keep_alive) {
+  message.set(bhttp::field::server, "quell");
+  if (!from.content_type.empty()) message.set(bhttp::field::content_type, from.content_type);
+  for (const auto& [name, value] : from.headers) message.set(name, value);
+  message.keep_alive(keep_alive);
+}
+
 std::shared_ptr<Response> to_beast(service::HttpResponse&& from, bool keep_alive,
                                    unsigned version) {
-  auto response = std::make_shared<Response>(static_cast<bhttp::status>(from.status), version);
-  response->set(bhttp::field::server, "quell");
-  if (!from.content_type.empty()) response->set(bhttp::field::content_type, from.content_type);
-  for (const auto& [name, value] : from.headers) response->set(name, value);
-  response->keep_alive(keep_alive);
-  if (from.head_only) {
-    response->content_length(from.body.size());  // what GET would send; no body follows
-    return response;
+  const auto status = static_cast<bhttp::status>(from.status);
+  if (!from.file.empty()) {
+    beast::error_code error;
+    bhttp::file_body::value_type file;
+    file.open(from.file.c_str(), beast::file_mode::scan, error);
+    if (error) {
+      from = service::error_response(500, "internal", "", "the stored file could not be opened");
+    } else if (from.head_only) {
+      StringResponse head(status, version);
+      set_head(head, from, keep_alive);
+      head.content_length(file.size());
+      return std::make_shared<Response>(std::move(head));
+    } else {
+      FileResponse response(status, version);
+      set_head(response, from, keep_alive);
+      response.body() = std::move(file);
+      response.prepare_payload();
+      return std::make_shared<Response>(std::move(response));
+    }
   }
-  response->body() = std::move(from.body);
-  response->prepare_payload();
-  return response;
+  StringResponse response(status, version);
+  set_head(response, from, keep_alive);
+  if (from.head_only) {
+    response.content_length(from.body.size());  // what GET would send; no body follows
+  } else {
+    response.body() = std::move(from.body);
+    response.prepare_payload();
+  }
+  return std::make_shared<Response>(std::move(response));
 }
 
 // Method, target and headers: all that authorization looks at.
@@ -66,13 +97,19 @@ service::HttpRequest head_of(const bhttp::request_header<>& header) {
 constexpr std::size_t kMaxDiscardBytes = 1u << 20;
 constexpr std::chrono::seconds kDiscardTimeout{2};
 
-class HttpSession : public std::enable_shared_from_this<HttpSession> {
+// Stream: beast::tcp_stream, or beast::ssl_stream<beast::tcp_stream> for --tls-cert.
+template <class Stream>
+class HttpSession : public std::enable_shared_from_this<HttpSession<Stream>> {
+  static constexpr bool kTls = !std::is_same_v<Stream, beast::tcp_stream>;
+
  public:
-  HttpSession(tcp::socket&& socket, SessionContext& context)
-      : stream_(std::move(socket)), context_(context) {
+  /// `stream_args`: the accepted socket (and the TLS context).
+  template <class... StreamArgs>
+  explicit HttpSession(SessionContext& context, StreamArgs&&... stream_args)
+      : stream_(std::forward<StreamArgs>(stream_args)...), context_(context) {
     ++context_.connections.open;
     beast::error_code ignored;
-    const auto endpoint = stream_.socket().remote_endpoint(ignored);
+    const auto endpoint = lowest().socket().remote_endpoint(ignored);
     if (!ignored) remote_ = endpoint.address().to_string() + ":" + std::to_string(endpoint.port());
   }
   ~HttpSession() { --context_.connections.open; }
@@ -80,8 +117,19 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
   HttpSession& operator=(const HttpSession&) = delete;
 
   void start() {
-    net::dispatch(stream_.get_executor(),
-                  beast::bind_front_handler(&HttpSession::read_header, shared_from_this()));
+    if constexpr (kTls) {
+      net::dispatch(stream_.get_executor(), [self = this->shared_from_this()] {
+        self->lowest().expires_after(self->context_.limits.read_timeout);
+        self->stream_.async_handshake(net::ssl::stream_base::server,
+                                      [self](beast::error_code error) {
+                                        if (error) return self->close();  // not TLS, or refused
+                                        self->read_header();
+                                      });
+      });
+    } else {
+      net::dispatch(stream_.get_executor(),
+                    beast::bind_front_handler(&HttpSession::read_header, this->shared_from_this()));
+    }
   }
 
  private:
@@ -97,16 +145,16 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
     parser_.emplace();
     parser_->body_limit(context_.limits.max_body_bytes);
     parser_->header_limit(static_cast<std::uint32_t>(context_.limits.max_header_bytes));
-    stream_.expires_after(context_.limits.idle_timeout);
+    lowest().expires_after(context_.limits.idle_timeout);
     bhttp::async_read_header(
         stream_, buffer_, *parser_,
-        beast::bind_front_handler(&HttpSession::on_header, shared_from_this()));
+        beast::bind_front_handler(&HttpSession::on_header, this->shared_from_this()));
   }
 
   void on_header(beast::error_code error, std::size_t) {
     if (error) return on_read_error(error);
     request_start_ = Clock::now();
-    stream_.expires_after(context_.limits.read_timeout);
+    lowest().expires_after(context_.limits.read_timeout);
     // A body follows: refuse an unauthorized request now, before reading (or asking for) it.
     // Requests without a body are refused by the service as usual.
     if (!parser_->is_done()) {
@@ -126,7 +174,7 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
           std::make_shared<bhttp::response<bhttp::empty_body>>(bhttp::status::continue_, 11);
       bhttp::async_write(
           stream_, *interim,
-          [self = shared_from_this(), interim](beast::error_code write_error, std::size_t) {
+          [self = this->shared_from_this(), interim](beast::error_code write_error, std::size_t) {
             if (write_error) return self->close();
             self->read_body();
           });
@@ -137,7 +185,7 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
 
   void read_body() {
     bhttp::async_read(stream_, buffer_, *parser_,
-                      beast::bind_front_handler(&HttpSession::on_read, shared_from_this()));
+                      beast::bind_front_handler(&HttpSession::on_read, this->shared_from_this()));
   }
 
   void on_read_error(beast::error_code error) {
@@ -202,7 +250,7 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
       complete(sequence, answer(request, keep_alive, version, request_start_));
     } else {
       // Off the I/O thread; the response comes back through this connection's strand.
-      net::post(context_.handlers, [self = shared_from_this(), request = std::move(request),
+      net::post(context_.handlers, [self = this->shared_from_this(), request = std::move(request),
                                     sequence, keep_alive, version, start = request_start_] {
         auto response = self->answer(request, keep_alive, version, start);
         net::post(self->stream_.get_executor(),
@@ -234,13 +282,18 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
   void write_next() {
     if (writing_ || pending_.empty() || !pending_.front().response) return;
     writing_ = true;
-    stream_.expires_after(context_.limits.write_timeout);
+    lowest().expires_after(context_.limits.write_timeout);
     // The response stays alive in pending_ (a shared_ptr) until the write completes.
     const std::shared_ptr<Response> response = pending_.front().response;
-    bhttp::async_write(stream_, *response,
-                       [self = shared_from_this(), response](beast::error_code error, std::size_t) {
-                         self->on_write(error, response->need_eof());
-                       });
+    std::visit(
+        [&](auto& message) {
+          bhttp::async_write(stream_, message,
+                             [self = this->shared_from_this(), response, &message](
+                                 beast::error_code error, std::size_t) {
+                               self->on_write(error, message.need_eof());
+                             });
+        },
+        *response);
   }
 
   void on_write(beast::error_code error, bool need_eof) {
@@ -257,38 +310,40 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
     closed_ = true;
     closing_ = true;
     beast::error_code ignored;
-    stream_.socket().shutdown(tcp::socket::shutdown_send, ignored);
+    lowest().socket().shutdown(tcp::socket::shutdown_send, ignored);
     // Closing with unread data sends a reset, which can destroy the refusal before the client
     // reads it: read and drop what is still coming, up to a bound, first.
     if (discard_on_close_) return discard();
-    stream_.socket().close(ignored);
+    lowest().socket().close(ignored);
   }
 
   void discard() {
     if (discarded_ > kMaxDiscardBytes) {
       beast::error_code ignored;
-      stream_.socket().close(ignored);
+      lowest().socket().close(ignored);
       return;
     }
-    stream_.expires_after(kDiscardTimeout);
+    lowest().expires_after(kDiscardTimeout);
     stream_.async_read_some(
         net::buffer(discard_buffer_),
-        [self = shared_from_this()](beast::error_code error, std::size_t bytes) {
+        [self = this->shared_from_this()](beast::error_code error, std::size_t bytes) {
           self->discarded_ += bytes;
           if (error) {
             beast::error_code ignored;
-            self->stream_.socket().close(ignored);
+            self->lowest().socket().close(ignored);
             return;
           }
           self->discard();
         });
   }
 
+  beast::tcp_stream& lowest() { return beast::get_lowest_layer(stream_); }
+
   static double seconds_since(Clock::time_point start) {
     return std::chrono::duration<double>(Clock::now() - start).count();
   }
 
-  beast::tcp_stream stream_;
+  Stream stream_;
   SessionContext& context_;
   beast::flat_buffer buffer_;
   std::optional<bhttp::request_parser<bhttp::string_body>> parser_;
@@ -309,6 +364,11 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
 // Past max_connections: a fixed 503, then close (the session was never created).
 void refuse_connection(tcp::socket socket, SessionContext& context) {
   ++context.connections.refused;
+  if (context.tls != nullptr) {  // a TLS client cannot read a plain answer
+    beast::error_code ignored;
+    socket.close(ignored);
+    return;
+  }
   static const std::string kResponse = [] {
     const std::string body =
         "{\"error\":{\"code\":\"too_many_connections\",\"field\":\"\","
@@ -333,7 +393,12 @@ void start_session(tcp::socket socket, SessionContext& context) {
   if (context.connections.open.load() >= context.limits.max_connections) {
     return refuse_connection(std::move(socket), context);
   }
-  std::make_shared<HttpSession>(std::move(socket), context)->start();
+  if (context.tls != nullptr) {
+    using TlsSession = HttpSession<beast::ssl_stream<beast::tcp_stream>>;
+    std::make_shared<TlsSession>(context, std::move(socket), *context.tls)->start();
+  } else {
+    std::make_shared<HttpSession<beast::tcp_stream>>(context, std::move(socket))->start();
+  }
 }
 
 }  // namespace quell::http

@@ -5,6 +5,7 @@
 #include <cstdint>
 
 #include <boost/asio/ip/tcp.hpp>
+#include <boost/asio/ssl/context.hpp>
 #include <boost/asio/thread_pool.hpp>
 
 #include "quell/http/server.hpp"
@@ -23,6 +24,7 @@ struct SessionContext {
   const HttpLimits& limits;
   boost::asio::thread_pool& handlers;
   ConnectionCounts& connections;
+  boost::asio::ssl::context* tls = nullptr;  ///< set: every connection speaks TLS (HTTPS)
 };
 
 /// Takes over an accepted socket (whose executor must be a strand) and serves it until it closes.

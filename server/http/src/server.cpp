@@ -2,6 +2,7 @@
 #include "quell/http/server.hpp"
 
 #include <csignal>
+#include <optional>
 #include <stdexcept>
 #include <thread>
 #include <vector>
@@ -10,6 +11,7 @@
 #include <boost/asio/ip/address.hpp>
 #include <boost/asio/ip/tcp.hpp>
 #include <boost/asio/signal_set.hpp>
+#include <boost/asio/ssl/context.hpp>
 #include <boost/asio/strand.hpp>
 #include <boost/asio/thread_pool.hpp>
 
@@ -50,6 +52,23 @@ struct Server::Impl {
         handlers(static_cast<std::size_t>(std::max(1, options.handler_threads))),
         connections(std::make_shared<ConnectionCounts>()),
         context{service, options.limits, handlers, *connections} {
+    if (!options.tls_cert.empty() || !options.tls_key.empty()) {
+      tls.emplace(net::ssl::context::tls_server);
+      tls->set_options(net::ssl::context::default_workarounds | net::ssl::context::no_sslv2 |
+                       net::ssl::context::no_sslv3 | net::ssl::context::no_tlsv1 |
+                       net::ssl::context::no_tlsv1_1 | net::ssl::context::single_dh_use);
+      boost::system::error_code error;
+      tls->use_certificate_chain_file(options.tls_cert.string(), error);
+      if (error) {
+        throw std::runtime_error("--tls-cert " + options.tls_cert.string() + ": " +
+                                 error.message());
+      }
+      tls->use_private_key_file(options.tls_key.string(), net::ssl::context::pem, error);
+      if (error) {
+        throw std::runtime_error("--tls-key " + options.tls_key.string() + ": " + error.message());
+      }
+      context.tls = &*tls;
+    }
     // Weak: /metrics may be rendered after this server is gone (tests reuse the service).
     service.metrics().add_source(
         [weak = std::weak_ptr<ConnectionCounts>(connections),
@@ -103,6 +122,7 @@ struct Server::Impl {
   // not kill the process with the default action.
   net::signal_set signals;
   net::thread_pool handlers;
+  std::optional<net::ssl::context> tls;
   std::shared_ptr<ConnectionCounts> connections;
   SessionContext context;
 };
@@ -122,7 +142,7 @@ std::uint16_t Server::port() const {
 std::string Server::url() const {
   const auto address = impl_->acceptor.local_endpoint().address();
   const std::string host = address.is_v6() ? "[" + address.to_string() + "]" : address.to_string();
-  return "http://" + host + ":" + std::to_string(port());
+  return (impl_->tls ? "https://" : "http://") + host + ":" + std::to_string(port());
 }
 
 bool Server::run() {

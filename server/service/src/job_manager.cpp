@@ -27,6 +27,7 @@ struct JobManager::Entry {
   json outcome;                    ///< the finished job's view (also on disk)
   bool has_result = false;         ///< a C3 result exists (succeeded, or failed by the solver)
   std::string result_checksum;     ///< of the stored result, checked when it is read
+  std::string served_checksum;     ///< of its served form (.c3.json); "" in older stores
   std::uint64_t stored_bytes = 0;  ///< its record and result on disk, once finished
   std::int64_t finished_ms = 0;
   json annotations;   ///< job_record.hpp: series, plants, learn_from (null: none)
@@ -110,9 +111,11 @@ void JobManager::restore(const std::vector<json>& outcomes, const std::vector<js
       entry->outcome = stored;
       entry->owner = stored.value("owner", std::string());
       entry->result_checksum = stored.value("result_checksum", std::string());
+      entry->served_checksum = stored.value("served_checksum", std::string());
       entry->stored_bytes = store_.finished_bytes(entry->id);
       entry->finished_ms = stored.value("finished_ms", entry->created_ms);
-      for (const char* internal : {"created_ms", "finished_ms", "result_bytes", "result_checksum"})
+      for (const char* internal :
+           {"created_ms", "finished_ms", "result_bytes", "result_checksum", "served_checksum"})
         entry->outcome.erase(internal);
       entry->sequence = ++sequence_;
       entries_[entry->id] = std::move(entry);
@@ -337,7 +340,11 @@ void JobManager::finish(const std::shared_ptr<Entry>& entry, JobStatus status, j
   // Stored before it is published: "succeeded" means the result is on disk (two more fsyncs,
   // ~35 ms each on the test VM, before the status changes). Until then the job is running.
   std::string checksum;
+  std::string served_checksum;
   try {
+    // What GET /result streams from disk; one string at a time, never beside the full one.
+    if (result) served_checksum = store_.put_served_result(entry->id, served_result_text(*result));
+    stored["served_checksum"] = served_checksum;
     checksum = store_.put_finished(entry->id,
                                    result ? std::optional<std::string>(result->dump(
                                                 -1, ' ', false, json::error_handler_t::replace))
@@ -370,6 +377,7 @@ void JobManager::finish(const std::shared_ptr<Entry>& entry, JobStatus status, j
     entry->status = status;
     entry->has_result = result != nullptr;
     entry->result_checksum = checksum;
+    entry->served_checksum = result ? served_checksum : std::string();
     entry->finished_ms = finished_ms;
     entry->progress = outcome.value("progress", 1.0);
     entry->outcome = std::move(outcome);
@@ -569,6 +577,20 @@ void JobManager::cache_result(const std::string& id, std::shared_ptr<const json>
   cache_.remove_if([&](const auto& cached) { return cached.first == id; });
   cache_.emplace_front(id, std::move(result));
   while (cache_.size() > options_.result_cache_entries) cache_.pop_back();
+}
+
+std::optional<std::filesystem::path> JobManager::result_file(const std::string& id,
+                                                             bool all_series) const {
+  std::string checksum;
+  {
+    const std::lock_guard lock(mutex_);
+    const auto found = entries_.find(id);
+    if (found == entries_.end() || !found->second->has_result) return std::nullopt;
+    // Without a served file (stores of older builds) the result is served from memory.
+    if (found->second->served_checksum.empty()) return std::nullopt;
+    checksum = all_series ? found->second->result_checksum : found->second->served_checksum;
+  }
+  return store_.result_file(id, !all_series, checksum);
 }
 
 std::shared_ptr<const json> JobManager::result(const std::string& id) const {

@@ -112,4 +112,51 @@ void annotate_result(json& result, const json& annotations) {
   }
 }
 
+std::string served_result_text(const nlohmann::json& result) {
+  const auto dump = [](std::string& out, const nlohmann::json& value) {
+    out.append(value.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace));
+  };
+  std::string out;
+  if (!result.is_object() || !result.contains("axes") || !result["axes"].is_array()) {
+    dump(out, result);
+    return out;
+  }
+  // Members in the order dump() writes them (nlohmann::json objects are sorted maps).
+  out.push_back('{');
+  bool first = true;
+  for (const auto& [key, value] : result.items()) {
+    if (!first) out.push_back(',');
+    first = false;
+    dump(out, nlohmann::json(key));
+    out.push_back(':');
+    if (key != "axes") {
+      dump(out, value);
+      continue;
+    }
+    out.push_back('[');
+    for (std::size_t a = 0; a < value.size(); ++a) {
+      if (a > 0) out.push_back(',');
+      const nlohmann::json& axis = value[a];
+      if (!axis.is_object()) {
+        dump(out, axis);
+        continue;
+      }
+      out.push_back('{');
+      bool first_member = true;
+      for (const auto& [name, series] : axis.items()) {
+        if (name == "desired" || name == "uncompensated_output") continue;
+        if (!first_member) out.push_back(',');
+        first_member = false;
+        dump(out, nlohmann::json(name));
+        out.push_back(':');
+        dump(out, series);
+      }
+      out.push_back('}');
+    }
+    out.push_back(']');
+  }
+  out.push_back('}');
+  return out;
+}
+
 }  // namespace quell::service

@@ -3,6 +3,7 @@
 
 #include "quell/codec/enums.hpp"
 #include "quell/error.hpp"
+#include "quell/service/job_record.hpp"
 #include "quell/service/plot.hpp"
 #include "routes.hpp"
 
@@ -38,6 +39,16 @@ bool accepts_csv(const HttpRequest& request) {
 
 HttpResponse get_result(const Context& context, const std::string& id, const HttpRequest& request,
                         const Target& target) {
+  const auto series = target.query.find("series");
+  const bool all_series = series != target.query.end() && series->second == "all";
+  if (!accepts_csv(request)) {
+    // Streamed from its file by the HTTP layer: a large result is not held per reader.
+    if (auto file = context.jobs.result_file(id, all_series)) {
+      HttpResponse response;
+      response.file = std::move(*file);
+      return response;
+    }
+  }
   HttpResponse error;
   const auto result = find_result(context, id, error);
   if (!result) return error;
@@ -48,15 +59,12 @@ HttpResponse get_result(const Context& context, const std::string& id, const Htt
     response.headers.emplace_back("Content-Disposition", "attachment; filename=\"" + id + ".csv\"");
     return response;
   }
-  // Stored with every series; C3 itself leaves desired and uncompensated output out.
-  const auto series = target.query.find("series");
-  if (series != target.query.end() && series->second == "all") return json_response(200, *result);
-  json trimmed = *result;
-  for (json& axis : trimmed["axes"]) {
-    axis.erase("desired");
-    axis.erase("uncompensated_output");
-  }
-  return json_response(200, trimmed);
+  // Jobs stored by older builds: from the parsed result. Stored with every series; C3 itself
+  // leaves desired and uncompensated output out.
+  if (all_series) return json_response(200, *result);
+  HttpResponse response;
+  response.body = served_result_text(*result);
+  return response;
 }
 
 HttpResponse get_plot(const Context& context, const std::string& id, const std::string& series,

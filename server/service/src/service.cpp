@@ -99,10 +99,14 @@ bool Service::is_quick(const HttpRequest& request) {
 void Service::record(const std::string& method, const std::string& target,
                      const std::string& remote, const HttpResponse& response, double seconds) {
   const std::string route = response.route.empty() ? "other" : response.route;
+  std::error_code no_size;
+  const std::uint64_t bytes = response.file.empty()
+                                  ? response.body.size()
+                                  : std::filesystem::file_size(response.file, no_size);
   metrics_.record_request(method, route, response.status, seconds);
   json fields = {
       {"event", "request"},  {"method", method},          {"target", target.substr(0, 512)},
-      {"route", route},      {"status", response.status}, {"bytes", response.body.size()},
+      {"route", route},      {"status", response.status}, {"bytes", no_size ? 0 : bytes},
       {"ms", seconds * 1e3}, {"remote", remote}};
   if (!response.error_code.empty()) fields["error"] = response.error_code;
   log_line(response.status >= 500 ? "error" : "info", std::move(fields));

@@ -1,8 +1,10 @@
 #include "quell/store/store.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cstdint>
 #include <cstdio>
+#include <fstream>
 #include <stdexcept>
 
 #include "quell/store/atomic_file.hpp"
@@ -19,6 +21,7 @@ constexpr const char* kPlantVersions = "plant_versions";
 constexpr const char* kMeasurements = "measurements";
 constexpr const char* kJson = ".json";
 constexpr const char* kOutcome = ".outcome.json";
+constexpr const char* kServed = ".c3.json";
 
 bool ends_with(const std::string& text, std::string_view suffix) {
   return text.size() >= suffix.size() &&
@@ -40,15 +43,24 @@ std::vector<std::string> ids_in(const fs::path& folder, std::string_view suffix)
 }
 
 /// FNV-1a, 64 bits: finds torn or flipped bytes in a stored result (not an adversary's edits).
-std::string checksum_of(std::string_view text) {
-  std::uint64_t hash = 0xcbf29ce484222325ULL;
+constexpr std::uint64_t kFnvOffset = 0xcbf29ce484222325ULL;
+
+std::uint64_t fnv1a(std::uint64_t hash, std::string_view text) {
   for (unsigned char c : text) {
     hash ^= c;
     hash *= 0x100000001b3ULL;
   }
+  return hash;
+}
+
+std::string checksum_text(std::uint64_t hash) {
   char out[32];
   std::snprintf(out, sizeof out, "fnv1a64:%016llx", static_cast<unsigned long long>(hash));
   return out;
+}
+
+std::string checksum_of(std::string_view text) {
+  return checksum_text(fnv1a(kFnvOffset, text));
 }
 
 std::optional<nlohmann::json> read_json(const fs::path& path, std::vector<std::string>& warnings) {
@@ -221,8 +233,8 @@ std::string Store::put_finished(const std::string& id,
 
 std::uint64_t Store::finished_bytes(const std::string& id) const {
   std::uint64_t bytes = 0;
-  for (const fs::path& path :
-       {file(kJobs, id, kJson), file(kResults, id, kOutcome), file(kResults, id, kJson)}) {
+  for (const fs::path& path : {file(kJobs, id, kJson), file(kResults, id, kOutcome),
+                               file(kResults, id, kJson), file(kResults, id, kServed)}) {
     std::error_code error;
     const auto size = fs::file_size(path, error);
     if (!error) bytes += size;
@@ -234,6 +246,7 @@ void Store::remove_finished(const std::string& id) const {
   remove_file_durably(file(kJobs, id, kJson), sync_);
   remove_file_durably(file(kResults, id, kOutcome), sync_);
   remove_file_durably(file(kResults, id, kJson), sync_);
+  remove_file_durably(file(kResults, id, kServed), sync_);
   remove_directory_durably(folder_of(kMeasurements, id), sync_);
 }
 
@@ -246,6 +259,30 @@ std::optional<std::string> Store::load_result(const std::string& id,
     throw DamagedFile("the stored result of job " + id + " does not match its checksum");
   }
   return text;
+}
+
+std::string Store::put_served_result(const std::string& id, const std::string& text) const {
+  write_file_atomically(file(kResults, id, kServed), text, sync_);
+  return checksum_of(text);
+}
+
+std::optional<fs::path> Store::result_file(const std::string& id, bool served,
+                                           const std::string& expected_checksum) const {
+  const fs::path path = file(kResults, id, served ? kServed : kJson);
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return std::nullopt;
+  std::uint64_t hash = kFnvOffset;
+  std::array<char, 1 << 16> piece{};
+  while (in) {
+    in.read(piece.data(), piece.size());
+    hash = fnv1a(hash, std::string_view(piece.data(), static_cast<std::size_t>(in.gcount())));
+  }
+  if (in.bad()) throw std::runtime_error("cannot read " + path.string());
+  if (!expected_checksum.empty() && checksum_text(hash) != expected_checksum) {
+    remove_file_durably(file(kResults, id, kOutcome), sync_);
+    throw DamagedFile("the stored result of job " + id + " does not match its checksum");
+  }
+  return path;
 }
 
 }  // namespace quell::store

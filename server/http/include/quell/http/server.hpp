@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cstddef>
 #include <cstdint>
+#include <filesystem>
 #include <memory>
 #include <string>
 
@@ -31,6 +32,9 @@ struct ServerOptions {
   int io_threads = 1;                       ///< threads running the sockets
   int handler_threads = 2;                  ///< threads routing requests (parsing, plots, files)
   std::chrono::milliseconds grace{30'000};  ///< how long SIGTERM waits for running jobs
+  /// Both set: HTTPS only (PEM certificate chain and private key; TLS 1.2 and newer).
+  std::filesystem::path tls_cert;
+  std::filesystem::path tls_key;
   HttpLimits limits;
 };
 
@@ -48,7 +52,7 @@ class Server {
 
   /// The bound port (the real one when options.port was 0).
   std::uint16_t port() const;
-  /// "http://127.0.0.1:8080" ([...] for IPv6).
+  /// "http://127.0.0.1:8080" ([...] for IPv6; https with TLS).
   std::string url() const;
 
   /// Serves until SIGINT or SIGTERM, then stops accepting connections, drains the service

@@ -2,6 +2,7 @@
 // that routing is unit-testable without sockets and Beast stays out of the service's files.
 #pragma once
 
+#include <filesystem>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -29,6 +30,9 @@ struct HttpResponse {
   std::string content_type = "application/json";
   std::vector<std::pair<std::string, std::string>> headers;  ///< extra: Retry-After, Allow, ...
   std::string body;
+  /// Non-empty: the body is this file's content instead, streamed by the HTTP layer with a
+  /// bounded buffer (large stored results).
+  std::filesystem::path file;
   std::string route;       ///< route template for metrics and logs: "/api/v1/jobs/{id}"
   std::string error_code;  ///< the error's code for the log line; empty on success
   bool head_only = false;  ///< the answer to HEAD: the GET's headers and length, no body

@@ -110,6 +110,10 @@ class JobManager {
   /// The C3 result with all series (desired and uncompensated output included), or nullptr
   /// when the job does not exist or has no result (queued, running, cancelled).
   std::shared_ptr<const nlohmann::json> result(const std::string& id) const;
+  /// The stored result's file to stream, checked against its checksum (throws
+  /// store::DamagedFile): all series, or as GET /result serves it (served_result_text).
+  /// nullopt without a result, or for a job stored by an older build (no served file).
+  std::optional<std::filesystem::path> result_file(const std::string& id, bool all_series) const;
   /// The job's status string, or nullopt for an unknown id.
   std::optional<codec::JobStatus> status(const std::string& id) const;
 

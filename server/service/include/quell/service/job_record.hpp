@@ -35,6 +35,11 @@ LearningStep learning_step_from_json(const nlohmann::json& step);
 /// iteration, learn_from and axes[i].plant to a job view (GET /jobs/{id}, the outcome).
 void annotate_view(nlohmann::json& view, const nlohmann::json& annotations);
 
+/// GET /jobs/{id}/result's body: `result` (stored with every series) without axes[i].desired
+/// and axes[i].uncompensated_output, dumped member by member (no trimmed copy of a large
+/// result is made); the same text as dumping the trimmed copy.
+std::string served_result_text(const nlohmann::json& result);
+
 /// Adds series_id, learn_from, axes[i].plant and the learning source (merged into the
 /// result's axes[i].learning from core) to a C3 result.
 void annotate_result(nlohmann::json& result, const nlohmann::json& annotations);

@@ -2,6 +2,7 @@
 //   plants/<id>.json         plant record: {"id", "created_at", "name"?, "model"}
 //   jobs/<id>.json           job record, written when a job is accepted (before the 202)
 //   results/<id>.json        C3 result with all series (succeeded and solver-failed jobs)
+//   results/<id>.c3.json     the same as GET /jobs/{id}/result serves it (streamed from here)
 //   results/<id>.outcome.json  small summary; its presence marks the job as finished
 //   plant_versions/<id>/<v>.json  version v >= 2 of plant <id> (version 1 is plants/<id>.json):
 //                            {"id", "version", "created_at", "created_ms", "source", "model", ...}
@@ -81,6 +82,16 @@ class Store {
   /// runs the job again.
   std::optional<std::string> load_result(const std::string& id,
                                          const std::string& expected_checksum = {}) const;
+
+  /// The result as GET /jobs/{id}/result serves it (results/<id>.c3.json), written before
+  /// put_finished so that the outcome never points at nothing; returns its checksum (the
+  /// outcome keeps it as served_checksum).
+  std::string put_served_result(const std::string& id, const std::string& text) const;
+  /// The file of the stored result (`served`: the .c3.json one) to stream, once its content
+  /// matched `expected_checksum` (read in 64 KB pieces, never whole); nullopt when missing. A
+  /// mismatch throws DamagedFile and removes the outcome, as load_result does.
+  std::optional<std::filesystem::path> result_file(const std::string& id, bool served,
+                                                   const std::string& expected_checksum) const;
 
   /// Bytes of a job's record, outcome and result on disk (0 for what is missing).
   std::uint64_t finished_bytes(const std::string& id) const;
