@@ -192,7 +192,7 @@ class HttpSession : public std::enable_shared_from_this<HttpSession<Stream>> {
     reading_ = false;
     if (error == bhttp::error::end_of_stream || error == beast::error::timeout ||
         error == net::error::operation_aborted || error == net::error::connection_reset ||
-        error == net::error::eof) {
+        error == net::error::eof || error == net::ssl::error::stream_truncated) {
       peer_done_ = true;
       if (pending_.empty()) close();
       return;

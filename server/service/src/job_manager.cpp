@@ -28,6 +28,7 @@ struct JobManager::Entry {
   bool has_result = false;         ///< a C3 result exists (succeeded, or failed by the solver)
   std::string result_checksum;     ///< of the stored result, checked when it is read
   std::string served_checksum;     ///< of its served form (.c3.json); "" in older stores
+  bool files_verified = false;     ///< result and served files matched their checksums
   std::uint64_t stored_bytes = 0;  ///< its record and result on disk, once finished
   std::int64_t finished_ms = 0;
   json annotations;   ///< job_record.hpp: series, plants, learn_from (null: none)
@@ -579,18 +580,54 @@ void JobManager::cache_result(const std::string& id, std::shared_ptr<const json>
   while (cache_.size() > options_.result_cache_entries) cache_.pop_back();
 }
 
+void JobManager::mark_damaged(const std::string& id, const store::DamagedFile& damaged) const {
+  // Said as it is: the job finished, but what it stored is gone. The next start runs it
+  // again (the store removed its outcome).
+  log_line("error", {{"event", "result_damaged"}, {"job", id}, {"message", damaged.what()}});
+  const std::lock_guard lock(mutex_);
+  const auto found = entries_.find(id);
+  if (found == entries_.end()) return;
+  Entry& entry = *found->second;
+  entry.has_result = false;
+  entry.status = JobStatus::kFailed;
+  entry.outcome["status"] = status_name(JobStatus::kFailed);
+  entry.outcome["result_available"] = false;
+  entry.outcome["error"] = {{"code", "storage_error"},
+                            {"message",
+                             "the stored result was damaged and is not served; the service "
+                             "runs the job again on its next start, or resubmit it"}};
+}
+
 std::optional<std::filesystem::path> JobManager::result_file(const std::string& id,
                                                              bool all_series) const {
-  std::string checksum;
+  std::string full;
+  std::string served;
+  bool verified = false;
   {
     const std::lock_guard lock(mutex_);
     const auto found = entries_.find(id);
     if (found == entries_.end() || !found->second->has_result) return std::nullopt;
     // Without a served file (stores of older builds) the result is served from memory.
     if (found->second->served_checksum.empty()) return std::nullopt;
-    checksum = all_series ? found->second->result_checksum : found->second->served_checksum;
+    full = found->second->result_checksum;
+    served = found->second->served_checksum;
+    verified = found->second->files_verified;
   }
-  return store_.result_file(id, !all_series, checksum);
+  // Both files are checked once per process, as a parsed result is checked once when it is
+  // loaded into the cache: damage in either is not served (it runs again on the next start).
+  if (!verified) {
+    try {
+      store_.result_file(id, false, full);
+      store_.result_file(id, true, served);
+    } catch (const store::DamagedFile& damaged) {
+      mark_damaged(id, damaged);
+      throw;
+    }
+    const std::lock_guard lock(mutex_);
+    const auto found = entries_.find(id);
+    if (found != entries_.end()) found->second->files_verified = true;
+  }
+  return store_.result_file(id, !all_series, "");
 }
 
 std::shared_ptr<const json> JobManager::result(const std::string& id) const {
@@ -618,22 +655,7 @@ std::shared_ptr<const json> JobManager::result(const std::string& id) const {
   try {
     text = store_.load_result(id, checksum);
   } catch (const store::DamagedFile& damaged) {
-    // Said as it is: the job finished, but what it stored is gone. The next start runs it
-    // again (the store removed its outcome).
-    log_line("error", {{"event", "result_damaged"}, {"job", id}, {"message", damaged.what()}});
-    const std::lock_guard lock(mutex_);
-    const auto found = entries_.find(id);
-    if (found != entries_.end()) {
-      Entry& entry = *found->second;
-      entry.has_result = false;
-      entry.status = JobStatus::kFailed;
-      entry.outcome["status"] = status_name(JobStatus::kFailed);
-      entry.outcome["result_available"] = false;
-      entry.outcome["error"] = {{"code", "storage_error"},
-                                {"message",
-                                 "the stored result was damaged and is not served; the service "
-                                 "runs the job again on its next start, or resubmit it"}};
-    }
+    mark_damaged(id, damaged);
     throw;
   }
   if (!text) return nullptr;

@@ -271,6 +271,7 @@ std::optional<fs::path> Store::result_file(const std::string& id, bool served,
   const fs::path path = file(kResults, id, served ? kServed : kJson);
   std::ifstream in(path, std::ios::binary);
   if (!in) return std::nullopt;
+  if (expected_checksum.empty()) return path;  // not checked: not read
   std::uint64_t hash = kFnvOffset;
   std::array<char, 1 << 16> piece{};
   while (in) {

@@ -140,6 +140,8 @@ class JobManager {
   nlohmann::json view_locked(const Entry& entry) const;
   int retry_after_locked() const;
   void cache_result(const std::string& id, std::shared_ptr<const nlohmann::json> result) const;
+  /// A stored result failed its checksum: the job says so and has no result any more.
+  void mark_damaged(const std::string& id, const store::DamagedFile& damaged) const;
 
   const store::Store& store_;
   ServiceMetrics& metrics_;

@@ -88,8 +88,9 @@ class Store {
   /// outcome keeps it as served_checksum).
   std::string put_served_result(const std::string& id, const std::string& text) const;
   /// The file of the stored result (`served`: the .c3.json one) to stream, once its content
-  /// matched `expected_checksum` (read in 64 KB pieces, never whole); nullopt when missing. A
-  /// mismatch throws DamagedFile and removes the outcome, as load_result does.
+  /// matched `expected_checksum` (read in 64 KB pieces, never whole; "" skips the check);
+  /// nullopt when missing. A mismatch throws DamagedFile and removes the outcome, as
+  /// load_result does.
   std::optional<std::filesystem::path> result_file(const std::string& id, bool served,
                                                    const std::string& expected_checksum) const;
 
