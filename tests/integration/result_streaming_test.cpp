@@ -104,33 +104,5 @@ TEST(ResultStreamingTest, SlowReadersOfALargeResultDoNotPinIt) {
   EXPECT_EQ(server.get("/api/v1/health").status, 200);  // still answering meanwhile
 }
 
-TEST(ResultStreamingTest, ADamagedServedFileIsNotStreamed) {
-  TempDir dir;
-  const fs::path data = dir.path() / "data";
-  std::string id;
-  {
-    ServerProcess server(data);
-    ASSERT_TRUE(server.started());
-    const auto posted = server.post("/api/v1/jobs", tiny_job().dump());
-    ASSERT_EQ(posted.status, 202) << posted.body;
-    id = json::parse(posted.body)["id"];
-    ASSERT_EQ(server.wait_for_job(id)["status"], "succeeded");
-    EXPECT_EQ(server.stop(SIGTERM), 0);
-  }
-  // One digit of the streamed file changed: still JSON, no longer the result.
-  const fs::path file = data / "results" / (id + ".c3.json");
-  std::string text = read_text(file);
-  const std::size_t digit = text.find_first_of("123456789", text.find("\"command\""));
-  ASSERT_NE(digit, std::string::npos);
-  text[digit] = text[digit] == '1' ? '2' : '1';
-  std::ofstream(file, std::ios::binary | std::ios::trunc) << text;
-  ServerProcess server(data);
-  ASSERT_TRUE(server.started());
-  const auto refused = server.get("/api/v1/jobs/" + id + "/result");
-  EXPECT_EQ(refused.status, 500);
-  EXPECT_EQ(json::parse(refused.body)["error"]["code"], "result_damaged");
-  EXPECT_EQ(json::parse(server.get("/api/v1/jobs/" + id).body)["result_available"], false);
-}
-
 }  // namespace
 }  // namespace quell::testing

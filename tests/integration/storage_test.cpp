@@ -157,5 +157,24 @@ TEST(Storage, ResultFailingItsChecksumIsNotServed) {
   EXPECT_EQ(again.get("/api/v1/jobs/" + id + "/result").status, 200);
 }
 
+TEST(Storage, DamagedStreamedResultIsNotServed) {
+  // GET /result streams results/<id>.c3.json (issue 18): its checksum guards it as well.
+  TempDir dir;
+  const fs::path data = dir.path() / "data";
+  const std::string id = finished_job(data);
+  const fs::path file = data / "results" / (id + ".c3.json");
+  std::string text = read_text(file);
+  const std::size_t digit = text.find_first_of("123456789", text.find("\"command\""));
+  ASSERT_NE(digit, std::string::npos);
+  text[digit] = text[digit] == '1' ? '2' : '1';  // still valid JSON, no longer the result
+  std::ofstream(file, std::ios::binary | std::ios::trunc) << text;
+  ServerProcess server(data);
+  ASSERT_TRUE(server.started());
+  const auto refused = server.get("/api/v1/jobs/" + id + "/result");
+  EXPECT_EQ(refused.status, 500);
+  EXPECT_EQ(json::parse(refused.body)["error"]["code"], "result_damaged");
+  EXPECT_EQ(json::parse(server.get("/api/v1/jobs/" + id).body)["result_available"], false);
+}
+
 }  // namespace
 }  // namespace quell::testing
