@@ -20,6 +20,7 @@ target_link_libraries(quell_crashing_parent PRIVATE quell_test_server quell_warn
 
 add_executable(quell_integration_tests
   json_schema.cpp
+  access_test.cpp
   api_test.cpp
   errors_test.cpp
   durability_test.cpp
@@ -32,6 +33,8 @@ add_executable(quell_integration_tests
   http_details_test.cpp
   storage_test.cpp
   retention_test.cpp
+  result_streaming_test.cpp
+  tls_test.cpp
   budget_test.cpp
   objective_api_test.cpp)
 # quell::core: learning_api_test simulates the "true" machine (discretize_zoh, simulate).

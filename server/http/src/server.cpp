@@ -2,6 +2,7 @@
 #include "quell/http/server.hpp"
 
 #include <csignal>
+#include <optional>
 #include <stdexcept>
 #include <thread>
 #include <vector>
@@ -10,6 +11,7 @@
 #include <boost/asio/ip/address.hpp>
 #include <boost/asio/ip/tcp.hpp>
 #include <boost/asio/signal_set.hpp>
+#include <boost/asio/ssl/context.hpp>
 #include <boost/asio/strand.hpp>
 #include <boost/asio/thread_pool.hpp>
 
@@ -48,7 +50,42 @@ struct Server::Impl {
         acceptor(io),
         signals(io, SIGINT, SIGTERM),
         handlers(static_cast<std::size_t>(std::max(1, options.handler_threads))),
-        context{service, options.limits, handlers} {
+        connections(std::make_shared<ConnectionCounts>()),
+        context{service, options.limits, handlers, *connections} {
+    if (!options.tls_cert.empty() || !options.tls_key.empty()) {
+      tls.emplace(net::ssl::context::tls_server);
+      tls->set_options(net::ssl::context::default_workarounds | net::ssl::context::no_sslv2 |
+                       net::ssl::context::no_sslv3 | net::ssl::context::no_tlsv1 |
+                       net::ssl::context::no_tlsv1_1 | net::ssl::context::single_dh_use);
+      boost::system::error_code error;
+      tls->use_certificate_chain_file(options.tls_cert.string(), error);
+      if (error) {
+        throw std::runtime_error("--tls-cert " + options.tls_cert.string() + ": " +
+                                 error.message());
+      }
+      tls->use_private_key_file(options.tls_key.string(), net::ssl::context::pem, error);
+      if (error) {
+        throw std::runtime_error("--tls-key " + options.tls_key.string() + ": " + error.message());
+      }
+      context.tls = &*tls;
+    }
+    // Weak: /metrics may be rendered after this server is gone (tests reuse the service).
+    service.metrics().add_source(
+        [weak = std::weak_ptr<ConnectionCounts>(connections),
+         cap = options.limits.max_connections]() -> std::optional<std::string> {
+          const auto counts = weak.lock();
+          if (!counts) return std::nullopt;
+          return "# HELP quell_http_connections Open HTTP connections.\n"
+                 "# TYPE quell_http_connections gauge\nquell_http_connections " +
+                 std::to_string(counts->open.load()) +
+                 "\n# HELP quell_http_connections_max --max-connections.\n"
+                 "# TYPE quell_http_connections_max gauge\nquell_http_connections_max " +
+                 std::to_string(cap) +
+                 "\n# HELP quell_http_connections_refused_total Connections answered 503 at "
+                 "--max-connections.\n# TYPE quell_http_connections_refused_total counter\n"
+                 "quell_http_connections_refused_total " +
+                 std::to_string(counts->refused.load()) + "\n";
+        });
     const tcp::endpoint endpoint(parse_host(options.host), options.port);
     boost::system::error_code error;
     acceptor.open(endpoint.protocol(), error);
@@ -85,6 +122,8 @@ struct Server::Impl {
   // not kill the process with the default action.
   net::signal_set signals;
   net::thread_pool handlers;
+  std::optional<net::ssl::context> tls;
+  std::shared_ptr<ConnectionCounts> connections;
   SessionContext context;
 };
 
@@ -103,7 +142,7 @@ std::uint16_t Server::port() const {
 std::string Server::url() const {
   const auto address = impl_->acceptor.local_endpoint().address();
   const std::string host = address.is_v6() ? "[" + address.to_string() + "]" : address.to_string();
-  return "http://" + host + ":" + std::to_string(port());
+  return (impl_->tls ? "https://" : "http://") + host + ":" + std::to_string(port());
 }
 
 bool Server::run() {

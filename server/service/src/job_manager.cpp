@@ -27,9 +27,12 @@ struct JobManager::Entry {
   json outcome;                    ///< the finished job's view (also on disk)
   bool has_result = false;         ///< a C3 result exists (succeeded, or failed by the solver)
   std::string result_checksum;     ///< of the stored result, checked when it is read
+  std::string served_checksum;     ///< of its served form (.c3.json); "" in older stores
+  bool files_verified = false;     ///< result and served files matched their checksums
   std::uint64_t stored_bytes = 0;  ///< its record and result on disk, once finished
   std::int64_t finished_ms = 0;
-  json annotations;  ///< job_record.hpp: series, plants, learn_from (null: none)
+  json annotations;   ///< job_record.hpp: series, plants, learn_from (null: none)
+  std::string owner;  ///< the tenant that submitted it (access.hpp); "": admin's only
   std::shared_ptr<const codec::ToolpathJob> toolpath;  ///< a toolpath job's plan, until it ran
 };
 
@@ -117,10 +120,13 @@ void JobManager::restore(const std::vector<json>& outcomes, const std::vector<js
       entry->has_result = stored.value("result_available", false);
       entry->progress = stored.value("progress", 1.0);
       entry->outcome = stored;
+      entry->owner = stored.value("owner", std::string());
       entry->result_checksum = stored.value("result_checksum", std::string());
+      entry->served_checksum = stored.value("served_checksum", std::string());
       entry->stored_bytes = store_.finished_bytes(entry->id);
       entry->finished_ms = stored.value("finished_ms", entry->created_ms);
-      for (const char* internal : {"created_ms", "finished_ms", "result_bytes", "result_checksum"})
+      for (const char* internal :
+           {"created_ms", "finished_ms", "result_bytes", "result_checksum", "served_checksum"})
         entry->outcome.erase(internal);
       entry->sequence = ++sequence_;
       entries_[entry->id] = std::move(entry);
@@ -143,6 +149,7 @@ void JobManager::restore(const std::vector<json>& outcomes, const std::vector<js
       continue;
     }
     entry->annotations = record->value("annotations", json());
+    entry->owner = record->value("owner", std::string());
     try {
       auto job = std::make_shared<CompensationJob>(job_from_record(*record));
       entry->toolpath = toolpath_from_record(*record);
@@ -167,6 +174,7 @@ void JobManager::restore(const std::vector<json>& outcomes, const std::vector<js
           {"error",
            {{"code", "requeue_failed"},
             {"message", std::string("could not re-queue after a restart: ") + error.what()}}}};
+      if (!entry->owner.empty()) entry->outcome["owner"] = entry->owner;
       json stored = entry->outcome;
       stored["created_ms"] = entry->created_ms;
       try {
@@ -221,6 +229,7 @@ SubmitOutcome JobManager::submit(const json& body, const json& plants, Compensat
     annotations["iteration"] = 0;
   }
   entry->annotations = annotations;
+  entry->owner = extra.value("owner", std::string());
   json record = std::move(extra);
   record["id"] = entry->id;
   record["created_ms"] = entry->created_ms;
@@ -334,6 +343,7 @@ void JobManager::finish(const std::shared_ptr<Entry>& entry, JobStatus status, j
                         std::shared_ptr<const json> result) {
   outcome["status"] = status_name(status);
   outcome["result_available"] = result != nullptr;
+  if (!entry->owner.empty()) outcome["owner"] = entry->owner;
   const std::int64_t finished_ms = now_unix_ms();
   json stored = outcome;
   stored["created_ms"] = entry->created_ms;
@@ -341,7 +351,11 @@ void JobManager::finish(const std::shared_ptr<Entry>& entry, JobStatus status, j
   // Stored before it is published: "succeeded" means the result is on disk (two more fsyncs,
   // ~35 ms each on the test VM, before the status changes). Until then the job is running.
   std::string checksum;
+  std::string served_checksum;
   try {
+    // What GET /result streams from disk; one string at a time, never beside the full one.
+    if (result) served_checksum = store_.put_served_result(entry->id, served_result_text(*result));
+    stored["served_checksum"] = served_checksum;
     checksum = store_.put_finished(entry->id,
                                    result ? std::optional<std::string>(result->dump(
                                                 -1, ' ', false, json::error_handler_t::replace))
@@ -374,6 +388,7 @@ void JobManager::finish(const std::shared_ptr<Entry>& entry, JobStatus status, j
     entry->status = status;
     entry->has_result = result != nullptr;
     entry->result_checksum = checksum;
+    entry->served_checksum = result ? served_checksum : std::string();
     entry->finished_ms = finished_ms;
     entry->progress = outcome.value("progress", 1.0);
     entry->outcome = std::move(outcome);
@@ -482,6 +497,7 @@ json JobManager::view_locked(const Entry& entry) const {
                {"created_at", iso8601_utc(entry.created_ms)},
                {"axes", axes_names_json(entry.axis_names)},
                {"result_available", false}};
+  if (!entry.owner.empty()) view["owner"] = entry.owner;
   if (entry.job) view["limits"] = limits_json(entry.job->limits);
   if (entry.status == JobStatus::kRunning) {
     view["started_at"] = iso8601_utc(entry.started_ms);
@@ -510,11 +526,20 @@ std::optional<json> JobManager::view(const std::string& id) const {
   return view_locked(*found->second);
 }
 
-std::vector<json> JobManager::list(std::size_t limit) const {
+std::optional<std::string> JobManager::owner(const std::string& id) const {
+  const std::lock_guard lock(mutex_);
+  const auto found = entries_.find(id);
+  if (found == entries_.end()) return std::nullopt;
+  return found->second->owner;
+}
+
+std::vector<json> JobManager::list(std::size_t limit, const Caller& caller) const {
   const std::lock_guard lock(mutex_);
   std::vector<const Entry*> ordered;
   ordered.reserve(entries_.size());
-  for (const auto& [id, entry] : entries_) ordered.push_back(entry.get());
+  for (const auto& [id, entry] : entries_) {
+    if (caller.sees(entry->owner)) ordered.push_back(entry.get());
+  }
   std::sort(ordered.begin(), ordered.end(), [](const Entry* a, const Entry* b) {
     if (a->created_ms != b->created_ms) return a->created_ms > b->created_ms;
     return a->sequence > b->sequence;
@@ -565,6 +590,56 @@ void JobManager::cache_result(const std::string& id, std::shared_ptr<const json>
   while (cache_.size() > options_.result_cache_entries) cache_.pop_back();
 }
 
+void JobManager::mark_damaged(const std::string& id, const store::DamagedFile& damaged) const {
+  // Said as it is: the job finished, but what it stored is gone. The next start runs it
+  // again (the store removed its outcome).
+  log_line("error", {{"event", "result_damaged"}, {"job", id}, {"message", damaged.what()}});
+  const std::lock_guard lock(mutex_);
+  const auto found = entries_.find(id);
+  if (found == entries_.end()) return;
+  Entry& entry = *found->second;
+  entry.has_result = false;
+  entry.status = JobStatus::kFailed;
+  entry.outcome["status"] = status_name(JobStatus::kFailed);
+  entry.outcome["result_available"] = false;
+  entry.outcome["error"] = {{"code", "storage_error"},
+                            {"message",
+                             "the stored result was damaged and is not served; the service "
+                             "runs the job again on its next start, or resubmit it"}};
+}
+
+std::optional<std::filesystem::path> JobManager::result_file(const std::string& id,
+                                                             bool all_series) const {
+  std::string full;
+  std::string served;
+  bool verified = false;
+  {
+    const std::lock_guard lock(mutex_);
+    const auto found = entries_.find(id);
+    if (found == entries_.end() || !found->second->has_result) return std::nullopt;
+    // Without a served file (stores of older builds) the result is served from memory.
+    if (found->second->served_checksum.empty()) return std::nullopt;
+    full = found->second->result_checksum;
+    served = found->second->served_checksum;
+    verified = found->second->files_verified;
+  }
+  // Both files are checked once per process, as a parsed result is checked once when it is
+  // loaded into the cache: damage in either is not served (it runs again on the next start).
+  if (!verified) {
+    try {
+      store_.result_file(id, false, full);
+      store_.result_file(id, true, served);
+    } catch (const store::DamagedFile& damaged) {
+      mark_damaged(id, damaged);
+      throw;
+    }
+    const std::lock_guard lock(mutex_);
+    const auto found = entries_.find(id);
+    if (found != entries_.end()) found->second->files_verified = true;
+  }
+  return store_.result_file(id, !all_series, "");
+}
+
 std::shared_ptr<const json> JobManager::result(const std::string& id) const {
   {
     const std::lock_guard lock(mutex_);
@@ -590,22 +665,7 @@ std::shared_ptr<const json> JobManager::result(const std::string& id) const {
   try {
     text = store_.load_result(id, checksum);
   } catch (const store::DamagedFile& damaged) {
-    // Said as it is: the job finished, but what it stored is gone. The next start runs it
-    // again (the store removed its outcome).
-    log_line("error", {{"event", "result_damaged"}, {"job", id}, {"message", damaged.what()}});
-    const std::lock_guard lock(mutex_);
-    const auto found = entries_.find(id);
-    if (found != entries_.end()) {
-      Entry& entry = *found->second;
-      entry.has_result = false;
-      entry.status = JobStatus::kFailed;
-      entry.outcome["status"] = status_name(JobStatus::kFailed);
-      entry.outcome["result_available"] = false;
-      entry.outcome["error"] = {{"code", "storage_error"},
-                                {"message",
-                                 "the stored result was damaged and is not served; the service "
-                                 "runs the job again on its next start, or resubmit it"}};
-    }
+    mark_damaged(id, damaged);
     throw;
   }
   if (!text) return nullptr;

@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cstddef>
 #include <cstdint>
+#include <filesystem>
 #include <memory>
 #include <string>
 
@@ -20,6 +21,9 @@ struct HttpLimits {
   std::chrono::seconds idle_timeout{75};     ///< between requests on a kept-alive connection
   std::chrono::seconds write_timeout{60};    ///< to write one response
   std::size_t pipeline_depth = 8;            ///< requests read ahead of their responses
+  /// Open connections; one more is answered 503 and closed (each holds up to a body of
+  /// max_body_bytes while it is read, so this bounds the memory of connections).
+  std::size_t max_connections = 256;
 };
 
 struct ServerOptions {
@@ -28,6 +32,9 @@ struct ServerOptions {
   int io_threads = 1;                       ///< threads running the sockets
   int handler_threads = 2;                  ///< threads routing requests (parsing, plots, files)
   std::chrono::milliseconds grace{30'000};  ///< how long SIGTERM waits for running jobs
+  /// Both set: HTTPS only (PEM certificate chain and private key; TLS 1.2 and newer).
+  std::filesystem::path tls_cert;
+  std::filesystem::path tls_key;
   HttpLimits limits;
 };
 
@@ -45,7 +52,7 @@ class Server {
 
   /// The bound port (the real one when options.port was 0).
   std::uint16_t port() const;
-  /// "http://127.0.0.1:8080" ([...] for IPv6).
+  /// "http://127.0.0.1:8080" ([...] for IPv6; https with TLS).
   std::string url() const;
 
   /// Serves until SIGINT or SIGTERM, then stops accepting connections, drains the service
