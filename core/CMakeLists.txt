@@ -16,6 +16,7 @@ add_library(quell_core
   src/online_learning.cpp
   src/metrics.cpp
   src/compensate.cpp
+  src/spline_search.cpp
   src/learning_signals.cpp
   src/learning_refine.cpp
   src/compare.cpp

@@ -6,6 +6,7 @@
 #include <optional>
 
 #include "compare.hpp"
+#include "job_spline.hpp"
 #include "limits_ipm.hpp"
 #include "quell/baselines.hpp"
 #include "quell/error.hpp"
@@ -508,6 +509,7 @@ const char* to_string(SolverStatus s) {
 }
 
 void validate(const CompensationJob& job) {
+  if (job.spline.search) return detail::validate_spline_search(job);  // spline_search.cpp
   if (!std::isfinite(job.sample_time_s) || job.sample_time_s <= 0)
     throw InvalidInput("sample_time_s", "must be a finite number > 0 s");
   if (job.axes.empty()) throw InvalidInput("axes", "must list at least one axis");
@@ -602,6 +604,11 @@ void validate(const CompensationJob& job) {
 }
 
 MemoryEstimate estimate_memory(const CompensationJob& job) {
+  if (job.spline.search) {  // one candidate at a time: the widest is the peak
+    MemoryEstimate widest = estimate_memory(detail::widest_spline_candidate(job));
+    if (widest.field == "spline.control_points") widest.field = "spline.max_control_points";
+    return widest;
+  }
   // Per sample and axis, from quell_bench_full_lookahead at 10^6 samples (tests/bench/README.md:
   // 127 MB unconstrained, 239 MB with v/a limits, of which the sampled basis is 52 B per order)
   // plus the result as JSON (four series of 16 B parsed and ~24 B printed each).
@@ -630,6 +637,12 @@ MemoryEstimate estimate_memory(const CompensationJob& job) {
 }
 
 CompensationResult compensate(const CompensationJob& job, const ProgressCallback& progress) {
+  if (job.spline.search) return detail::compensate_with_spline_search(job, progress);
+  return detail::compensate_axes(job, progress, /*with_contour=*/true);
+}
+
+CompensationResult detail::compensate_axes(const CompensationJob& job,
+                                           const ProgressCallback& progress, bool with_contour) {
   validate(job);
   const auto t0 = std::chrono::steady_clock::now();
   CompensationResult out;
@@ -684,9 +697,14 @@ CompensationResult compensate(const CompensationJob& job, const ProgressCallback
                                                r.desired, job.sample_time_s);
     }
   }
-  if (out.succeeded() && out.axes.size() >= 2) out.contour = contour_metrics(out.axes);
+  if (with_contour && out.succeeded() && out.axes.size() >= 2)
+    out.contour = contour_metrics(out.axes);
   if (out.succeeded() && progress) progress(1.0);
   return out;
+}
+
+Spline detail::job_spline(const CompensationJob& job) {
+  return spline_for_horizon(job);
 }
 
 }  // namespace quell

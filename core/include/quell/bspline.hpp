@@ -8,6 +8,16 @@
 
 namespace quell {
 
+/// C2 spline search (claim 8): "control_points": "auto" scans counts, "knots": "adaptive"
+/// refines the knot vector; quell/spline_search.hpp has the rules and the report.
+struct SplineSearchSpec {
+  enum class Mode { kControlPoints, kAdaptiveKnots };
+  Mode mode = Mode::kControlPoints;
+  std::optional<double> target_rms;  ///< worst-axis RMS tracking error to reach, position units
+  std::optional<int> min_control_points;  ///< auto: first count scanned (default degree + 1)
+  std::optional<int> max_control_points;  ///< auto: last count scanned; adaptive: the knot budget
+};
+
 /// How the job describes its spline (C2 "spline"). Exactly one of control_points,
 /// knot_spacing_samples or knots decides the knot vector; with none, one control point per
 /// 200 samples.
@@ -17,6 +27,8 @@ struct SplineSpec {
   std::optional<double> knot_spacing_samples;  ///< uniform interior knot spacing, samples
   std::vector<double> knots;                   ///< explicit clamped knot vector, n + m + 2 values
   std::vector<double> weights;                 ///< NURBS weights, n + 1 values > 0 (empty: 1)
+  /// Set: the count (or the knots) is searched; adaptive knots start from control_points.
+  std::optional<SplineSearchSpec> search;
 };
 
 inline constexpr int kDefaultSamplesPerControlPoint = 200;

@@ -13,6 +13,7 @@
 #include "quell/bspline.hpp"
 #include "quell/learning.hpp"
 #include "quell/plant.hpp"
+#include "quell/spline_search.hpp"
 
 namespace quell {
 
@@ -127,6 +128,7 @@ struct CompensationResult {
   std::vector<AxisResult> axes;
   std::optional<ContourMetrics> contour;  ///< for 2+ axes
   SolverSummary solver;
+  std::optional<SplineSearchReport> spline_search;  ///< when the job searched its spline
   bool succeeded() const { return solver.status == SolverStatus::kOptimal; }
 };
 
