@@ -7,7 +7,8 @@ add_executable(quell_codec_tests
   result_codec_test.cpp
   shortest_double_test.cpp
   enums_test.cpp
-  measurement_codec_test.cpp)
+  measurement_codec_test.cpp
+  spline_search_codec_test.cpp)
 target_link_libraries(quell_codec_tests PRIVATE quell::codec GTest::gmock GTest::gtest_main
                                                 quell_warnings)
 gtest_discover_tests(quell_codec_tests DISCOVERY_TIMEOUT 30)

@@ -23,24 +23,69 @@ DerivativeLimits read_derivative_limits(const JsonNode& node) {
 
 }  // namespace
 
+namespace {
+
+/// "control_points": "auto" / "knots": "adaptive" and their options (claim 8).
+void read_spline_search(const JsonNode& spline, SplineSpec& spec) {
+  const auto is = [&](const char* key, const char* word) {
+    const auto node = spline.optional(key);
+    return node && node->value().is_string() && node->value() == word;
+  };
+  const bool auto_count = is("control_points", "auto"), adaptive = is("knots", "adaptive");
+  for (const char* key : {"control_points", "knots"}) {
+    const auto node = spline.optional(key);
+    if (node && node->value().is_string() && !auto_count && !adaptive)
+      node->fail(std::string("the only word allowed is ") +
+                 (std::string(key) == "knots" ? "\"adaptive\"" : "\"auto\""));
+  }
+  if (auto_count && adaptive)
+    spline.fail("give control_points \"auto\" or knots \"adaptive\", not both");
+  if (!auto_count && !adaptive) {
+    for (const char* key : {"target_rms", "min_control_points", "max_control_points"})
+      if (const auto node = spline.optional(key))
+        node->fail("only with control_points \"auto\" or knots \"adaptive\"");
+    return;
+  }
+  SplineSearchSpec search;
+  search.mode =
+      auto_count ? SplineSearchSpec::Mode::kControlPoints : SplineSearchSpec::Mode::kAdaptiveKnots;
+  if (const auto target = spline.optional("target_rms"))
+    search.target_rms = target->positive_number();
+  if (const auto lo = spline.optional("min_control_points"))
+    search.min_control_points = static_cast<int>(lo->integer(2, kMaxControlPoints));
+  if (const auto hi = spline.optional("max_control_points"))
+    search.max_control_points = static_cast<int>(hi->integer(2, kMaxControlPoints));
+  spec.search = search;
+}
+
+}  // namespace
+
 SplineSpec read_spline(const JsonNode& spline) {
-  spline.expect_object({"degree", "control_points", "knot_spacing_samples", "knots", "weights"});
+  spline.expect_object({"degree", "control_points", "knot_spacing_samples", "knots", "weights",
+                        "target_rms", "min_control_points", "max_control_points"});
   SplineSpec spec;
   if (const auto degree = spline.optional("degree")) {
     spec.degree = static_cast<int>(degree->integer(1, kMaxSplineDegree));
   }
+  read_spline_search(spline, spec);
+  const bool adaptive = spec.search && spec.search->mode == SplineSearchSpec::Mode::kAdaptiveKnots;
+  // Adaptive knots start from a uniform spline: control_points may give its count.
   const int choices = int{spline.has("control_points")} + int{spline.has("knot_spacing_samples")} +
-                      int{spline.has("knots")};
+                      int{spline.has("knots") && !adaptive};
   if (choices > 1) {
     spline.fail("give at most one of control_points, knot_spacing_samples and knots");
   }
-  if (const auto count = spline.optional("control_points")) {
+  if (adaptive && spline.has("knot_spacing_samples")) {
+    spline.fail("knots \"adaptive\" starts from uniform knots: give control_points or nothing");
+  }
+  const bool auto_count = spec.search && !adaptive;
+  if (const auto count = spline.optional("control_points"); count && !auto_count) {
     spec.control_points = static_cast<int>(count->integer(2, kMaxControlPoints));
   }
   if (const auto spacing = spline.optional("knot_spacing_samples")) {
     spec.knot_spacing_samples = spacing->positive_number();
   }
-  if (const auto knots = spline.optional("knots")) {
+  if (const auto knots = spline.optional("knots"); knots && !adaptive) {
     const std::size_t size = knots->expect_array(kMaxKnots);
     spec.knots.reserve(size);
     for (std::size_t i = 0; i < size; ++i) spec.knots.push_back(knots->number_at(i));

@@ -111,6 +111,27 @@ json solver_to_json(const SolverSummary& solver) {
   return object;
 }
 
+/// C3 "spline_search": what a spline search chose and every candidate on the way (claim 8).
+json spline_search_to_json(const SplineSearchReport& report) {
+  json trajectory = json::array();
+  for (const SplineSearchStep& step : report.trajectory) {
+    json item = {{"control_points", step.control_points},
+                 {"rms_error", step.rms_error ? json(*step.rms_error) : json(nullptr)},
+                 {"status", step.status}};
+    if (report.mode == "adaptive_knots") item["inserted_knots"] = step.inserted_knots;
+    trajectory.push_back(std::move(item));
+  }
+  return {{"mode", report.mode},
+          {"metric", "worst_axis_rms_error"},
+          {"target_rms", report.target_rms ? json(*report.target_rms) : json(nullptr)},
+          {"target_met", report.target_met},
+          {"min_control_points", report.min_control_points},
+          {"max_control_points", report.max_control_points},
+          {"control_points", report.chosen_control_points},
+          {"knots", report.knots},
+          {"trajectory", std::move(trajectory)}};
+}
+
 /// Everything but "axes".
 json result_without_axes(const CompensationResult& result, const std::string& job_id) {
   const JobStatus status = result.succeeded() ? JobStatus::kSucceeded : JobStatus::kFailed;
@@ -119,6 +140,7 @@ json result_without_axes(const CompensationResult& result, const std::string& jo
                  {"sample_time_s", result.sample_time_s}};
   if (result.contour) object["contour"] = contour_to_json(*result.contour);
   object["solver"] = solver_to_json(result.solver);
+  if (result.spline_search) object["spline_search"] = spline_search_to_json(*result.spline_search);
   if (status == JobStatus::kFailed) {
     // Same shape as the REST error objects of C5; the code is the solver status.
     object["error"] = {
