@@ -21,7 +21,7 @@ for (const m of page.matchAll(/<!-- example: ([\w-]+) -->\n```json\n([\s\S]*?)\n
   examples[m[1]] = JSON.parse(m[2]);
 }
 for (const name of ['C1', 'C1-refused', 'C1-refused-response', 'C2', 'C2-refused',
-  'C2-refused-response', 'C3', 'C7', 'C7-response']) {
+  'C2-refused-response', 'C3', 'C7', 'C7-response', 'C2-spline-auto', 'C3-spline-auto']) {
   assert.ok(examples[name], `proto/README.md has no example ${name}`);
 }
 
@@ -92,6 +92,18 @@ try {
   assert.equal(result.status, 200);
   matches(examples.C3, result.body, 'C3');
 
+  // Claim 8: the service chooses the control point count (spline_search in the result).
+  const searched = await call('POST', '/jobs', examples['C2-spline-auto']);
+  assert.equal(searched.status, 202, JSON.stringify(searched.body));
+  let searchStatus = searched.body.status;
+  for (let i = 0; i < 300 && !['succeeded', 'failed', 'cancelled'].includes(searchStatus); ++i) {
+    await new Promise((r) => setTimeout(r, 100));
+    searchStatus = (await call('GET', `/jobs/${searched.body.id}`)).body.status;
+  }
+  assert.equal(searchStatus, 'succeeded');
+  matches(examples['C3-spline-auto'], (await call('GET', `/jobs/${searched.body.id}/result`)).body,
+    'C3-spline-auto');
+
   const refusedJob = await call('POST', '/jobs', examples['C2-refused']);
   assert.equal(refusedJob.status, 400);
   assert.deepEqual(refusedJob.body, examples['C2-refused-response']);
@@ -99,7 +111,7 @@ try {
   const measurement = await call('POST', `/jobs/${job.body.id}/measurements`, examples.C7);
   assert.equal(measurement.status, 201, JSON.stringify(measurement.body));
   matches(examples['C7-response'], measurement.body, 'C7 response');
-  console.log(`proto examples: C1, C2 -> C3, C7 and both refusals as the page shows (${base})`);
+  console.log(`proto examples: C1, C2 -> C3, C2-spline-auto -> C3-spline-auto, C7 and both refusals as the page shows (${base})`);
 } finally {
   server.kill('SIGTERM');
   fs.rmSync(data, { recursive: true, force: true });
