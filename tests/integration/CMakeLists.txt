@@ -32,7 +32,8 @@ add_executable(quell_integration_tests
   http_details_test.cpp
   storage_test.cpp
   retention_test.cpp
-  budget_test.cpp)
+  budget_test.cpp
+  spline_search_api_test.cpp)
 # quell::core: learning_api_test simulates the "true" machine (discretize_zoh, simulate).
 target_link_libraries(quell_integration_tests PRIVATE quell_test_server quell::core GTest::gmock
   GTest::gtest_main quell_warnings)
