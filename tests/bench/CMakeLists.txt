@@ -71,3 +71,9 @@ if(TARGET quell)
   target_compile_definitions(quell_bench_toolpath PRIVATE QUELL_CLI_PATH="$<TARGET_FILE:quell>")
   add_dependencies(quell_bench_toolpath quell)
 endif()
+
+# Chosen B-spline parameters (claim 8): a spline search against the plain solve of the seed job.
+add_executable(quell_bench_spline_search bench_spline_search.cpp)
+quell_bench_reads_test_data(quell_bench_spline_search)
+target_link_libraries(quell_bench_spline_search PRIVATE benchmark::benchmark)
+target_include_directories(quell_bench_spline_search PRIVATE ${PROJECT_SOURCE_DIR}/core/src)
