@@ -154,6 +154,24 @@ TEST(SplineSearch, ProgressStaysInRangeAndCancelStops) {
   EXPECT_TRUE(cancelled.axes.empty());
 }
 
+TEST(SplineSearch, CandidatesThatCannotMeetTheLimitsAreReportedNotChosen) {
+  // A velocity limit below the desired's initial velocity: every count is infeasible, so the
+  // job fails with the last candidate's reason and the trajectory says so for each count.
+  CompensationJob job = testing::load_seed_job("seed_butterfly_limits_job.json");
+  job.limits.command.velocity() = 1e-9;
+  const CompensationResult res = compensate(auto_job(job, 1e-3, 40, 43));
+  EXPECT_EQ(res.solver.status, SolverStatus::kInfeasible);
+  EXPECT_NE(res.solver.message.find("spline search: no candidate solved"), std::string::npos)
+      << res.solver.message;
+  ASSERT_TRUE(res.spline_search.has_value());
+  ASSERT_EQ(res.spline_search->trajectory.size(), 4u);
+  for (const SplineSearchStep& step : res.spline_search->trajectory) {
+    EXPECT_EQ(step.status, "infeasible");
+    EXPECT_FALSE(step.rms_error.has_value());
+  }
+  EXPECT_FALSE(res.spline_search->target_met);
+}
+
 void expect_refused(const CompensationJob& job, const std::string& field) {
   try {
     validate(job);
