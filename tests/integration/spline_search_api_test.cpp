@@ -43,8 +43,12 @@ TEST(SplineSearchApi, SeedJobGetsTheSmallestCountThatMeetsTheTarget) {
                         {"target_rms", target},
                         {"min_control_points", lo},
                         {"max_control_points", hi}};
+  const SchemaFiles files{
+      {"plant.schema.json", json::parse(read_text(kSchemaDir / "plant.schema.json"))}};
+  EXPECT_THAT(
+      validate_schema(json::parse(read_text(kSchemaDir / "job.schema.json")), searched, files),
+      IsEmpty());
   const json result = finished_result(server, searched);
-  const SchemaFiles files;
   const auto errors =
       validate_schema(json::parse(read_text(kSchemaDir / "result.schema.json")), result, files);
   EXPECT_THAT(errors, IsEmpty());
