@@ -35,6 +35,12 @@ void print_summary(const CompensationResult& result, std::ostream& out) {
     out << "contour: rms error " << before_after(c.uncompensated_rms_error, c.rms_error)
         << ", max error " << before_after(c.uncompensated_max_error, c.max_error) << '\n';
   }
+  if (result.spline_search) {  // claim 8: what the search chose, from how many candidates
+    const SplineSearchReport& s = *result.spline_search;
+    out << "spline search (" << s.mode << "): " << s.chosen_control_points << " control points of "
+        << s.trajectory.size() << " candidate" << (s.trajectory.size() == 1 ? "" : "s")
+        << (s.target_rms ? (s.target_met ? ", target met" : ", target NOT met") : "") << '\n';
+  }
   char solver[64];
   std::snprintf(solver, sizeof solver, ", %d iteration%s, %.1f ms", result.solver.iterations,
                 result.solver.iterations == 1 ? "" : "s", result.solver.solve_ms);

@@ -210,6 +210,19 @@ TEST_F(CliTest, SolverFailureExitsOneAndStillWritesTheResult) {
   EXPECT_TRUE(result["error"].contains("message"));
 }
 
+TEST_F(CliTest, SummarySaysWhatTheSplineSearchChose) {
+  json job = json::parse(read_file(kServerData / "tiny_valid_job.json"));
+  job["spline"] = {
+      {"control_points", "auto"}, {"min_control_points", 8}, {"max_control_points", 12}};
+  const ProcessOutput run = quell({"compensate", write("job.json", job.dump()).string(), "-o",
+                                   (dir_ / "result.json").string(), "--summary"});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const json result = json::parse(read_file(dir_ / "result.json"));
+  const int chosen = result["spline_search"]["control_points"];
+  EXPECT_THAT(run.err, HasSubstr("spline search (control_points): " + std::to_string(chosen) +
+                                 " control points of 5 candidates\n"));
+}
+
 }  // namespace
 
 namespace {
