@@ -102,7 +102,7 @@ std::vector<double> knots_to_insert(const std::vector<double>& knots, const Comp
   std::vector<int> order;
   for (int j = 0; j < spans; ++j)
     if ((breaks[j + 1] - breaks[j]) * E >= kMinSplitSamples && energy[j] > 0) order.push_back(j);
-  std::sort(order.begin(), order.end(), [&](int a, int b) { return energy[a] > energy[b]; });
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return energy[a] > energy[b]; });
   const int take =
       std::min({room, std::max(1, spans / kSpansPerInsertion), static_cast<int>(order.size())});
   std::vector<double> inserted;
@@ -178,7 +178,12 @@ class Search {
     candidate_.spline.control_points.reset();
     std::vector<double> inserted;
     for (int step = 0; step < kMaxSplineSearchCandidates; ++step) {
-      if (!solve(inserted)) return false;
+      try {
+        if (!solve(inserted)) return false;
+      } catch (const InvalidInput&) {  // a refined vector make_spline refuses: keep the best
+        if (step == 0) throw;          // the start was validated with the job
+        break;
+      }
       if (report_.target_met || !current_.succeeded()) break;
       const int count =
           static_cast<int>(candidate_.spline.knots.size()) - candidate_.spline.degree - 1;

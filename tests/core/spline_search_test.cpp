@@ -249,7 +249,7 @@ TEST(SplineSearch, AdaptiveKnotsRefineWhereTheErrorIs) {
   }
   std::vector<int> order(spans);
   for (int j = 0; j < spans; ++j) order[j] = j;
-  std::sort(order.begin(), order.end(), [&](int a, int b) { return energy[a] > energy[b]; });
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return energy[a] > energy[b]; });
   std::set<double> expected;
   for (int i = 0; i < std::max(1, spans / 8); ++i)
     expected.insert(0.5 * (breaks[order[i]] + breaks[order[i] + 1]));
