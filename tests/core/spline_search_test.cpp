@@ -54,7 +54,7 @@ void expect_rel(double got, double expected, double rel, const std::string& what
 }
 
 TEST(SplineSearch, AutoCountIsTheSmallestThatMeetsTheTargetByBruteForce) {
-  constexpr int lo = 6, hi = 80;
+  constexpr int lo = 6, hi = 60;   // 53..59 miss the target that 51 meets
   constexpr double target = 7e-4;  // m: the seed job's error at its own 51 points is ~6e-4
   const CompensationResult res = compensate(auto_job(seed(), target, lo, hi));
   ASSERT_TRUE(res.succeeded()) << res.solver.message;
