@@ -19,7 +19,8 @@ add_executable(quell_core_tests
   learning_test.cpp
   structured_normal_test.cpp
   objective_inf_test.cpp
-  travel_limits_test.cpp)
+  travel_limits_test.cpp
+  spline_search_test.cpp)
 target_link_libraries(quell_core_tests PRIVATE quell::core nlohmann_json::nlohmann_json GTest::gtest_main
                                                quell_warnings)
 # ../../core/src: white-box tests of internal pieces (window_limits_test.cpp).

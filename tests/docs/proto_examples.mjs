@@ -23,7 +23,7 @@ for (const m of page.matchAll(/<!-- example: ([\w-]+) -->\n```json\n([\s\S]*?)\n
 }
 for (const name of ['C1', 'C1-refused', 'C1-refused-response', 'C2', 'C2-objective',
   'C2-refused',
-  'C2-refused-response', 'C3', 'C7', 'C7-response']) {
+  'C2-refused-response', 'C3', 'C7', 'C7-response', 'C2-spline-auto', 'C3-spline-auto']) {
   assert.ok(examples[name], `proto/README.md has no example ${name}`);
 }
 
@@ -94,20 +94,30 @@ try {
   assert.equal(result.status, 200);
   matches(examples.C3, result.body, 'C3');
 
+  // A submitted job's status once it has finished (polled for up to 30 s).
+  const finalStatus = async (view) => {
+    let status = view.status;
+    for (let i = 0; i < 300 && !['succeeded', 'failed', 'cancelled'].includes(status); ++i) {
+      await new Promise((r) => setTimeout(r, 100));
+      status = (await call('GET', `/jobs/${view.id}`)).body.status;
+    }
+    return status;
+  };
   // The max-error objective inside a travel: succeeds, and the command keeps to the travel.
   const objective = await call('POST', '/jobs', examples['C2-objective']);
   assert.equal(objective.status, 202, JSON.stringify(objective.body));
-  let objectiveStatus = objective.body.status;
-  for (let i = 0; i < 300 && !['succeeded', 'failed', 'cancelled'].includes(objectiveStatus); ++i) {
-    await new Promise((r) => setTimeout(r, 100));
-    objectiveStatus = (await call('GET', `/jobs/${objective.body.id}`)).body.status;
-  }
-  assert.equal(objectiveStatus, 'succeeded');
+  assert.equal(await finalStatus(objective.body), 'succeeded');
   const travel = examples['C2-objective'].limits.command.position;
   const objectiveResult = await call('GET', `/jobs/${objective.body.id}/result`);
   for (const v of objectiveResult.body.axes[0].command) {
     assert.ok(v >= travel.min - 1e-9 && v <= travel.max + 1e-9, `command ${v} leaves the travel`);
   }
+  // Claim 8: the service chooses the control point count (spline_search in the result).
+  const searched = await call('POST', '/jobs', examples['C2-spline-auto']);
+  assert.equal(searched.status, 202, JSON.stringify(searched.body));
+  assert.equal(await finalStatus(searched.body), 'succeeded');
+  matches(examples['C3-spline-auto'], (await call('GET', `/jobs/${searched.body.id}/result`)).body,
+    'C3-spline-auto');
 
   const refusedJob = await call('POST', '/jobs', examples['C2-refused']);
   assert.equal(refusedJob.status, 400);
@@ -116,7 +126,7 @@ try {
   const measurement = await call('POST', `/jobs/${job.body.id}/measurements`, examples.C7);
   assert.equal(measurement.status, 201, JSON.stringify(measurement.body));
   matches(examples['C7-response'], measurement.body, 'C7 response');
-  console.log(`proto examples: C1, C2 -> C3, C7 and both refusals as the page shows (${base})`);
+  console.log(`proto examples: C1, C2 -> C3, C2-spline-auto -> C3-spline-auto, C7 and both refusals as the page shows (${base})`);
 } finally {
   server.kill('SIGTERM');
   fs.rmSync(data, { recursive: true, force: true });
