@@ -16,6 +16,8 @@ add_library(quell_core
   src/online_learning.cpp
   src/metrics.cpp
   src/compensate.cpp
+  src/plant_mimo.cpp
+  src/coupled_solve.cpp
   src/learning_signals.cpp
   src/learning_refine.cpp
   src/compare.cpp

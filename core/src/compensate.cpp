@@ -6,6 +6,7 @@
 #include <optional>
 
 #include "compare.hpp"
+#include "coupled_solve.hpp"
 #include "limits_ipm.hpp"
 #include "quell/baselines.hpp"
 #include "quell/error.hpp"
@@ -525,6 +526,7 @@ void validate(const CompensationJob& job) {
     for (Eigen::Index k = 0; k < axis.desired.size(); ++k)
       if (!std::isfinite(axis.desired(k)))
         throw InvalidInput(indexed(at + ".desired", k), "must be a finite number");
+    if (detail::coupled_group_of(job, i) >= 0) continue;  // the group's plant serves it
     try {
       validate(axis.plant);
       discretize_zoh(to_state_space(axis.plant), job.sample_time_s);
@@ -532,6 +534,7 @@ void validate(const CompensationJob& job) {
       throw e.at(at + ".plant.model");
     }
   }
+  detail::validate_coupled(job);
   if (!std::isfinite(job.settle_s) || job.settle_s < 0)
     throw InvalidInput("settle_s", "must be a finite number >= 0 s");
   // The hold's sample count is an int (and a vector size): refuse what cannot be one.
@@ -620,8 +623,11 @@ MemoryEstimate estimate_memory(const CompensationJob& job) {
                                  [](const AxisJob& axis) { return axis.learning.has_value(); });
   const double normal = dense ? 3 * 8 * n * n : 0;
   // Every axis has as many samples: the field is what makes them many.
-  MemoryEstimate estimate{basis + axes * per_axis + normal, "axes[0].desired"};
-  if (normal > basis + axes * per_axis) {
+  const double coupled = detail::coupled_memory_bytes(job, samples, n);
+  MemoryEstimate estimate{basis + axes * per_axis + normal + coupled, "axes[0].desired"};
+  if (coupled > basis + axes * per_axis + normal) {
+    estimate.field = "coupled";
+  } else if (normal > basis + axes * per_axis) {
     estimate.field = "spline.control_points";
   } else if (settle_samples(job) > job.axes.front().desired.size()) {
     estimate.field = "settle_s";
@@ -651,6 +657,10 @@ CompensationResult compensate(const CompensationJob& job, const ProgressCallback
       out.axes.clear();
       break;
     }
+    if (detail::coupled_group_of(job, a) >= 0) {  // solved with its group below
+      out.axes.emplace_back();
+      continue;
+    }
     const LinearSystem plant = discretize_zoh(to_state_space(axis.plant), job.sample_time_s);
     AxisSolve s = solve_axis(job, axis, spline, basis, plant, axis_progress);
     out.solver.condition_estimate = std::min(out.solver.condition_estimate, s.rcond);
@@ -666,6 +676,36 @@ CompensationResult compensate(const CompensationJob& job, const ProgressCallback
           (out.solver.message.empty() ? "" : "; ") + ("axis '" + axis.name + "': " + s.message);
     s.result.non_minimum_phase_zeros = analyze(to_state_space(axis.plant)).non_minimum_phase_zeros;
     out.axes.push_back(std::move(s.result));
+  }
+  for (std::size_t g = 0; g < job.coupled.size() && out.succeeded(); ++g) {
+    if (progress && !progress(0.9 * g / job.coupled.size())) {
+      out.solver.status = SolverStatus::kCancelled;
+      out.solver.message = "cancelled";
+      out.axes.clear();
+      break;
+    }
+    std::vector<Eigen::VectorXd> desired, initial;
+    std::vector<std::size_t> index;
+    for (const std::string& name : job.coupled[g].axes)
+      for (std::size_t a = 0; a < job.axes.size(); ++a)
+        if (job.axes[a].name == name) {
+          index.push_back(a);
+          desired.push_back(extended_desired(job.axes[a], settle_samples(job)));
+          initial.push_back(desired_initial_derivatives(desired.back(), job.sample_time_s,
+                                                        job.initial_derivatives));
+        }
+    detail::CoupledSolve s = detail::solve_coupled_group(job, g, spline, basis, desired, initial);
+    out.solver.condition_estimate = std::min(out.solver.condition_estimate, s.rcond);
+    out.solver.iterations += s.iterations;
+    if (s.status != SolverStatus::kOptimal) {
+      out.solver.status = s.status;
+      out.solver.message = "coupled[" + std::to_string(g) + "]: " + s.message;
+      out.axes.clear();
+      out.coupled.clear();
+      break;
+    }
+    for (std::size_t k = 0; k < index.size(); ++k) out.axes[index[k]] = std::move(s.axes[k]);
+    out.coupled.push_back(std::move(s.group));
   }
   // solve_ms is the solver's time; the contour metric (a nearest-point search) comes after.
   out.solver.solve_ms =

@@ -17,7 +17,8 @@ add_executable(quell_core_tests
   window_limits_test.cpp
   limits_test.cpp
   learning_test.cpp
-  structured_normal_test.cpp)
+  structured_normal_test.cpp
+  coupled_test.cpp)
 target_link_libraries(quell_core_tests PRIVATE quell::core nlohmann_json::nlohmann_json GTest::gtest_main
                                                quell_warnings)
 # ../../core/src: white-box tests of internal pieces (window_limits_test.cpp).

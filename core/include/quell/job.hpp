@@ -12,6 +12,7 @@
 
 #include "quell/bspline.hpp"
 #include "quell/learning.hpp"
+#include "quell/mimo.hpp"
 #include "quell/plant.hpp"
 
 namespace quell {
@@ -50,6 +51,14 @@ struct AxisJob {
   std::optional<LearningStep> learning;
 };
 
+/// Claim 11: axes whose dynamics are coupled (C2 "coupled[g]"), solved jointly through one
+/// MIMO plant. Input j and output j of the plant are the axis named axes[j]; the per-axis plant
+/// of a grouped axis is not used (its per-axis comparison takes the diagonal channel G_jj).
+struct CoupledGroup {
+  std::vector<std::string> axes;  ///< names from CompensationJob::axes, at least 2
+  MimoPlantModel plant;
+};
+
 struct CompensationJob {
   double sample_time_s = 0;     ///< Ts, s
   std::vector<AxisJob> axes;    ///< one plant per axis
@@ -64,6 +73,8 @@ struct CompensationJob {
   /// "zv", "mzv", "zvd", "ei", "2hei", "3hei" (input shapers, quell/baselines.hpp) or "zpetc";
   /// empty (the default) for none.
   std::vector<std::string> compare;
+  /// C2 "coupled": groups of axes solved jointly (full look-ahead only); empty for none.
+  std::vector<CoupledGroup> coupled;
 };
 
 /// Peak magnitudes of the command's derivatives.
@@ -111,6 +122,31 @@ struct ContourMetrics {
   double uncompensated_max_error = 0;
 };
 
+/// Output `output`'s response to the compensated command of input `input` (i != j), as a
+/// deviation from rest: what the joint solve compensates and a per-axis solve cannot see.
+struct CouplingTerm {
+  std::string output;
+  std::string input;
+  double rms = 0;          ///< RMS over the samples, position units
+  double peak = 0;         ///< max magnitude, position units
+  Eigen::VectorXd series;  ///< one value per sample
+};
+
+/// How per-axis FBS (each axis on its diagonal channel G_jj alone) tracks on the coupled plant.
+struct PerAxisFbsMetrics {
+  std::string axis;
+  double rms_error = 0;
+  double max_error = 0;
+};
+
+struct CoupledGroupResult {
+  std::vector<std::string> axes;
+  /// Per-axis FBS through the coupled plant, for comparison; empty when that solve failed.
+  std::vector<PerAxisFbsMetrics> per_axis_fbs;
+  std::string per_axis_fbs_message;          ///< why per_axis_fbs is empty
+  std::vector<CouplingTerm> cross_coupling;  ///< every ordered pair (output, input), i != j
+};
+
 enum class SolverStatus { kOptimal, kInfeasible, kMaxIterations, kIllConditioned, kCancelled };
 const char* to_string(SolverStatus status);
 
@@ -127,6 +163,7 @@ struct CompensationResult {
   std::vector<AxisResult> axes;
   std::optional<ContourMetrics> contour;  ///< for 2+ axes
   SolverSummary solver;
+  std::vector<CoupledGroupResult> coupled;  ///< one per CompensationJob::coupled group
   bool succeeded() const { return solver.status == SolverStatus::kOptimal; }
 };
 

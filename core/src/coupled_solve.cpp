@@ -1,0 +1,398 @@
+// Claim 11: all axes of a coupled group in one least squares / QP. The unknowns are stacked,
+// P = [p'_1; ...; p'_m], and output i sees sum_j G_ij N p'_j: the filtered basis of every input
+// through every output. Dense (O(m^2 E n) memory): groups are a few axes of moderate length.
+#include "coupled_solve.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+#include "quell/error.hpp"
+#include "quell/filter.hpp"
+#include "quell/least_squares.hpp"
+#include "quell/metrics.hpp"
+#include "quell/qp.hpp"
+
+namespace quell::detail {
+namespace {
+
+constexpr int kMaxOrder = 3;
+const char* const kOrderNames[] = {"velocity", "acceleration", "jerk"};
+
+/// F[i].col(c): output i's response, from rest, to column c of N on input `input`.
+std::vector<Eigen::MatrixXd> filtered_columns(const MimoSystem& sys, int input,
+                                              const BandedMatrix& N) {
+  const int p = sys.outputs(), n = N.cols, E = N.rows();
+  std::vector<Eigen::MatrixXd> F(p, Eigen::MatrixXd(E, n));
+  Eigen::MatrixXd S = Eigen::MatrixXd::Zero(sys.order(), n), next(sys.order(), n);
+  Eigen::RowVectorXd u = Eigen::RowVectorXd::Zero(n);
+  for (int k = 0; k < E; ++k) {
+    u.setZero();
+    u.segment(N.first_col[k], N.width) = N.values.row(k);
+    for (int i = 0; i < p; ++i) F[i].row(k).noalias() = sys.C.row(i) * S + sys.D(i, input) * u;
+    next.noalias() = sys.A * S + sys.B.col(input) * u;
+    S.swap(next);
+  }
+  return F;
+}
+
+/// |R P| <= limit at every sample (row) of every block; rows are stacked-unknown rows.
+class JointLimits final : public ConstraintOracle {
+ public:
+  struct Block {
+    Eigen::MatrixXd R;
+    double limit = 0;
+    std::string label;  ///< "limits.command.velocity on axis 'x'"
+  };
+  JointLimits(std::vector<Block> blocks, double ts) : blocks_(std::move(blocks)), ts_(ts) {}
+
+  long most_violated(const Eigen::VectorXd& p, double tolerance) override {
+    long best = -1;
+    double worst = tolerance;
+    for (std::size_t b = 0; b < blocks_.size(); ++b) {
+      const Eigen::VectorXd v = blocks_[b].R * p;
+      for (Eigen::Index k = 0; k < v.size(); ++k) {
+        const double ratio = std::abs(v(k)) / blocks_[b].limit - 1.0;
+        if (ratio > worst) {
+          worst = ratio;
+          best = (static_cast<long>(b) * v.size() + k) * 2 + (v(k) < 0 ? 1 : 0);
+        }
+      }
+    }
+    return best;
+  }
+  LinearConstraint constraint(long id) override {
+    const auto [b, k, below] = decode(id);
+    // v <= L as -v >= -L; v >= -L as v >= -L.
+    LinearConstraint row{blocks_[b].R.row(k).transpose(), -blocks_[b].limit};
+    if (!below) row.a = -row.a;
+    return row;
+  }
+  std::string describe(long id) const override {
+    const auto [b, k, below] = decode(id);
+    char buf[96];
+    std::snprintf(buf, sizeof buf, " at t = %.6g s (sample %ld)", k * ts_, static_cast<long>(k));
+    return blocks_[b].label + buf;
+  }
+  double worst_ratio(const Eigen::VectorXd& p) const {
+    double worst = 0;
+    for (const Block& b : blocks_) worst = std::max(worst, max_abs(b.R * p) / b.limit);
+    return worst;
+  }
+
+ private:
+  std::tuple<std::size_t, Eigen::Index, bool> decode(long id) const {
+    const Eigen::Index rows = blocks_.front().R.rows();
+    const long sample = id / 2;
+    return {static_cast<std::size_t>(sample / rows), sample % rows, (id % 2) == 1};
+  }
+  std::vector<Block> blocks_;
+  double ts_;
+};
+
+struct JointSolution {
+  SolverStatus status = SolverStatus::kIllConditioned;
+  std::string message;
+  Eigen::VectorXd P;  ///< stacked p'_j
+  double rcond = 0;
+  int iterations = 0;
+};
+
+/// One joint solve on `sys` (the coupled plant, or its diagonal part for per-axis FBS).
+JointSolution solve_joint(const CompensationJob& job, const MimoSystem& sys,
+                          const std::vector<std::string>& names, const SampledBasis& basis,
+                          const std::vector<Eigen::VectorXd>& targets0,
+                          const std::vector<std::vector<Eigen::VectorXd>>& derivative_targets,
+                          const EqualityConstraints& eq) {
+  const int m = sys.inputs(), n = basis.N(0).cols;
+  const double ts = job.sample_time_s;
+  NormalEquations ne;
+  ne.H = Eigen::MatrixXd::Zero(m * n, m * n);
+  ne.b = Eigen::VectorXd::Zero(m * n);
+  std::vector<JointLimits::Block> blocks;
+  for (int order = 0; order <= kMaxOrder; ++order) {
+    const double w = order == 0 ? 1.0 : job.tracking_weights[order - 1];
+    const bool output_limited = order > 0 && job.limits.output.by_order[order - 1].has_value();
+    if (order > 0 && job.limits.command.by_order[order - 1]) {
+      for (int j = 0; j < m; ++j) {
+        JointLimits::Block block{Eigen::MatrixXd::Zero(basis.N(order).rows(), m * n),
+                                 *job.limits.command.by_order[order - 1],
+                                 std::string("limits.command.") + kOrderNames[order - 1] +
+                                     " on axis '" + names[j] + "'"};
+        block.R.middleCols(j * n, n) = basis.N(order).to_dense();
+        blocks.push_back(std::move(block));
+      }
+    }
+    if (!(w > 0) && !output_limited) continue;
+    // F[j][i]: output i through input j; rows of output i are [F[0][i] ... F[m-1][i]].
+    std::vector<std::vector<Eigen::MatrixXd>> F;
+    for (int j = 0; j < m; ++j) F.push_back(filtered_columns(sys, j, basis.N(order)));
+    for (int i = 0; i < sys.outputs(); ++i) {
+      if (w > 0) {
+        const Eigen::VectorXd& t = order == 0 ? targets0[i] : derivative_targets[i][order - 1];
+        for (int j = 0; j < m; ++j) {
+          ne.b.segment(j * n, n).noalias() += w * w * F[j][i].transpose() * t;
+          for (int k = j; k < m; ++k)
+            ne.H.block(j * n, k * n, n, n).noalias() += w * w * F[j][i].transpose() * F[k][i];
+        }
+      }
+      if (output_limited) {
+        JointLimits::Block block{
+            Eigen::MatrixXd(basis.N(order).rows(), m * n), *job.limits.output.by_order[order - 1],
+            std::string("limits.output.") + kOrderNames[order - 1] + " on axis '" + names[i] + "'"};
+        for (int j = 0; j < m; ++j) block.R.middleCols(j * n, n) = F[j][i];
+        blocks.push_back(std::move(block));
+      }
+    }
+  }
+  ne.H.triangularView<Eigen::StrictlyLower>() = ne.H.transpose();
+  JointSolution out;
+  const ScaledCholesky factor(ne.H);
+  out.rcond = factor.rcond;
+  if (!factor.ok) {
+    out.message =
+        "the joint filtered basis is numerically rank deficient (reciprocal "
+        "condition " +
+        std::to_string(factor.rcond) + "); use fewer control points or a wider knot spacing";
+    return out;
+  }
+  if (blocks.empty()) {
+    const LeastSquaresSolution sol = solve_equality_constrained(factor, ne.b, eq);
+    out.P = sol.p;
+    out.iterations = 1;
+    out.status = SolverStatus::kOptimal;
+    return out;
+  }
+  // The initial conditions fix each command's first derivatives: a command limit below them
+  // can never be met (the per-axis solve says the same).
+  const int c = job.initial_derivatives + 1;
+  for (int j = 0; j < m; ++j)
+    for (int order = 1; order < c; ++order) {
+      const auto& limit = job.limits.command.by_order[order - 1];
+      const double at0 = std::abs(eq.z(j * c + order));
+      if (limit && at0 > *limit) {
+        char buf[256];
+        std::snprintf(buf, sizeof buf,
+                      "limits.command.%s (%g) is below the initial %s %g of axis '%s' that the "
+                      "initial conditions require at t = 0 s",
+                      kOrderNames[order - 1], *limit, kOrderNames[order - 1], at0,
+                      names[j].c_str());
+        out.status = SolverStatus::kInfeasible;
+        out.message = buf;
+        return out;
+      }
+    }
+  JointLimits limits(std::move(blocks), ts);
+  const QpResult qp = solve_qp(factor, ne.b, eq, limits);
+  out.iterations = qp.iterations;
+  switch (qp.status) {
+    case QpStatus::kOptimal:
+      out.status = SolverStatus::kOptimal;
+      break;
+    case QpStatus::kInfeasible:
+      out.status = SolverStatus::kInfeasible;
+      break;
+    case QpStatus::kMaxIterations:
+      out.status = SolverStatus::kMaxIterations;
+      break;
+    case QpStatus::kIllConditioned:
+      out.status = SolverStatus::kIllConditioned;
+      break;
+  }
+  if (qp.status != QpStatus::kOptimal) {
+    out.message = qp.message;
+    return out;
+  }
+  if (limits.worst_ratio(qp.p) > 1 + 1e-6) {  // the QP guarantees it; never pass a breach on
+    out.status = SolverStatus::kInfeasible;
+    out.message = "internal check failed: a limit is exceeded after the joint limit solve";
+    return out;
+  }
+  out.P = qp.p;
+  return out;
+}
+
+/// Commands N p'_j (deviation from rest) as columns.
+Eigen::MatrixXd commands(const SampledBasis& basis, const Eigen::VectorXd& P, int m) {
+  const int n = basis.N(0).cols;
+  Eigen::MatrixXd U(basis.N(0).rows(), m);
+  for (int j = 0; j < m; ++j) U.col(j) = basis.N(0) * Eigen::VectorXd(P.segment(j * n, n));
+  return U;
+}
+
+}  // namespace
+
+int coupled_group_of(const CompensationJob& job, std::size_t axis) {
+  for (std::size_t g = 0; g < job.coupled.size(); ++g)
+    for (const std::string& name : job.coupled[g].axes)
+      if (name == job.axes[axis].name) return static_cast<int>(g);
+  return -1;
+}
+
+void validate_coupled(const CompensationJob& job) {
+  std::vector<std::string> seen_in(job.axes.size());
+  for (std::size_t g = 0; g < job.coupled.size(); ++g) {
+    const CoupledGroup& group = job.coupled[g];
+    const std::string at = indexed("coupled", g);
+    if (group.axes.size() < 2)
+      throw InvalidInput(at + ".axes",
+                         "must name at least 2 axes, got " + std::to_string(group.axes.size()));
+    for (std::size_t k = 0; k < group.axes.size(); ++k) {
+      const std::string field = indexed(at + ".axes", k);
+      const auto it = std::find_if(job.axes.begin(), job.axes.end(),
+                                   [&](const AxisJob& a) { return a.name == group.axes[k]; });
+      if (it == job.axes.end()) {
+        std::string names;
+        for (const AxisJob& a : job.axes) names += (names.empty() ? "'" : ", '") + a.name + "'";
+        throw InvalidInput(field,
+                           "unknown axis '" + group.axes[k] + "'; the job's axes are " + names);
+      }
+      const auto i = static_cast<std::size_t>(it - job.axes.begin());
+      if (!seen_in[i].empty())
+        throw InvalidInput(field, "axis '" + group.axes[k] + "' is already in " + seen_in[i]);
+      seen_in[i] = field;
+      if (it->learning)
+        throw InvalidInput(indexed("axes", i) + ".learning",
+                           "iterative learning is not available on a coupled axis ('" + it->name +
+                               "' is in " + at + ")");
+    }
+    try {
+      validate(group.plant, static_cast<int>(group.axes.size()));
+      discretize_zoh(to_state_space(group.plant), job.sample_time_s);
+    } catch (const InvalidInput& e) {
+      throw e.at(at + ".plant.model");
+    }
+  }
+  if (job.coupled.empty()) return;
+  if (job.lookahead.mode == LookaheadMode::kLimited)
+    throw InvalidInput("lookahead.mode",
+                       "coupled axes are solved with full look-ahead only; the limited "
+                       "look-ahead joint solve is not implemented");
+  if (!job.compare.empty())
+    throw InvalidInput("compare",
+                       "baselines are not evaluated on coupled axes; the result's "
+                       "coupled[].per_axis_fbs compares per-axis FBS instead");
+}
+
+CoupledSolve solve_coupled_group(const CompensationJob& job, std::size_t g, const Spline& spline,
+                                 const SampledBasis& basis,
+                                 const std::vector<Eigen::VectorXd>& desired,
+                                 const std::vector<Eigen::VectorXd>& initial) {
+  const CoupledGroup& group = job.coupled[g];
+  const int m = static_cast<int>(group.axes.size()), n = spline.control_points();
+  const double ts = job.sample_time_s;
+  const MimoSystem continuous = to_state_space(group.plant);
+  const MimoSystem sys = discretize_zoh(continuous, ts);
+
+  // Deviation form as on one axis: each rests at u0_j = x_d,j(0), y = u0 + G (u - u0).
+  std::vector<double> u0(m);
+  std::vector<Eigen::VectorXd> targets0(m);
+  std::vector<std::vector<Eigen::VectorXd>> derivative_targets(m);
+  for (int i = 0; i < m; ++i) {
+    u0[i] = desired[i](0);
+    targets0[i] = desired[i].array() - u0[i];
+    Eigen::VectorXd d = desired[i];
+    for (int order = 1; order <= kMaxOrder; ++order) {
+      d = gradient(d, ts);
+      derivative_targets[i].push_back(d);
+    }
+  }
+  // Eq. 11 on each command: rows of N_0..N_(c-1) at t = 0 in that axis' block.
+  const int c = job.initial_derivatives + 1;
+  EqualityConstraints eq{Eigen::MatrixXd::Zero(c * m, m * n), Eigen::VectorXd::Zero(c * m)};
+  if (c > 0) {
+    const BasisPoint start = evaluate_basis(spline, 0.0, c - 1);
+    for (int j = 0; j < m; ++j) {
+      double time_scale = 1;
+      for (int order = 0; order < c; ++order, time_scale /= basis.duration_s)
+        eq.Q.row(j * c + order).segment(j * n + start.first, spline.degree + 1) =
+            start.ders.row(order) * time_scale;
+      eq.z.segment(j * c, c) = initial[j];
+      eq.z(j * c) -= u0[j];
+    }
+  }
+
+  CoupledSolve out;
+  out.group.axes = group.axes;
+  const JointSolution joint =
+      solve_joint(job, sys, group.axes, basis, targets0, derivative_targets, eq);
+  out.status = joint.status;
+  out.message = joint.message;
+  out.rcond = joint.rcond;
+  out.iterations = joint.iterations;
+  if (joint.status != SolverStatus::kOptimal) return out;
+
+  const Eigen::MatrixXd U = commands(basis, joint.P, m);
+  const Eigen::MatrixXd Y = simulate(sys, U);
+  Eigen::MatrixXd D(U.rows(), m);
+  for (int j = 0; j < m; ++j) D.col(j) = targets0[j];
+  const Eigen::MatrixXd Yu = simulate(sys, D);
+  for (int i = 0; i < m; ++i) {
+    AxisResult r;
+    r.name = group.axes[i];
+    r.desired = desired[i];
+    r.control_points = joint.P.segment(i * n, n).array() + u0[i];
+    r.command = U.col(i).array() + u0[i];
+    r.predicted_output = Y.col(i).array() + u0[i];
+    r.uncompensated_output = Yu.col(i).array() + u0[i];
+    r.non_minimum_phase_zeros = analyze(channel(continuous, i, i)).non_minimum_phase_zeros;
+    AxisMetrics& mt = r.metrics;
+    mt.rms_error = rms(r.desired - r.predicted_output);
+    mt.max_error = max_abs(r.desired - r.predicted_output);
+    mt.uncompensated_rms_error = rms(r.desired - r.uncompensated_output);
+    mt.uncompensated_max_error = max_abs(r.desired - r.uncompensated_output);
+    const std::vector<double> peaks = command_derivative_peaks(
+        spline, r.control_points, static_cast<int>(r.command.size()), ts, kMaxOrder);
+    mt.command_peak = {peaks[0], peaks[1], peaks[2]};
+    mt.uncompensated_command_peak = finite_difference_peaks(r.desired, ts);
+    out.axes.push_back(std::move(r));
+  }
+  for (int i = 0; i < m; ++i)
+    for (int j = 0; j < m; ++j) {
+      if (i == j) continue;
+      CouplingTerm t{group.axes[i], group.axes[j], 0, 0,
+                     simulate(channel(sys, i, j), Eigen::VectorXd(U.col(j)))};
+      t.rms = rms(t.series);
+      t.peak = max_abs(t.series);
+      out.group.cross_coupling.push_back(std::move(t));
+    }
+  // Per-axis FBS for comparison: each axis solved on G_jj alone, then run on the coupled plant.
+  const JointSolution separate =
+      solve_joint(job, diagonal_part(sys), group.axes, basis, targets0, derivative_targets, eq);
+  if (separate.status == SolverStatus::kOptimal) {
+    const Eigen::MatrixXd Ys = simulate(sys, commands(basis, separate.P, m));
+    for (int i = 0; i < m; ++i) {
+      const Eigen::VectorXd e = targets0[i] - Ys.col(i);
+      out.group.per_axis_fbs.push_back({group.axes[i], rms(e), max_abs(e)});
+    }
+  } else {
+    out.group.per_axis_fbs_message = "per-axis FBS: " + separate.message;
+  }
+  const double scale = 1.0 + max_abs(D);
+  for (const AxisResult& r : out.axes)
+    if (!r.command.allFinite() || !r.predicted_output.allFinite() ||
+        max_abs(r.command - r.desired) > 1e3 * scale) {
+      out.status = SolverStatus::kIllConditioned;
+      out.message = "the joint solution diverged on axis '" + r.name +
+                    "'; use fewer control points or a wider knot spacing";
+    }
+  return out;
+}
+
+double coupled_memory_bytes(const CompensationJob& job, double samples, double n) {
+  double peak = 0;
+  for (const CoupledGroup& group : job.coupled) {
+    const double m = static_cast<double>(group.axes.size());
+    double limit_rows = 0;  // dense limit blocks, each samples x m n
+    for (int r = 0; r < kMaxOrder; ++r)
+      limit_rows +=
+          (job.limits.command.by_order[r] ? m : 0) + (job.limits.output.by_order[r] ? m : 0);
+    const double filtered = m * m * samples * n * 8;  // one order's F at a time
+    const double normal = 3 * 8 * (m * n) * (m * n);
+    const double series = m * (m - 1) * samples * (8 + 24) + 4 * m * samples * 8;
+    peak = std::max(peak, filtered + limit_rows * samples * m * n * 8 + normal + series);
+  }
+  return peak;
+}
+
+}  // namespace quell::detail
