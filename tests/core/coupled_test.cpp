@@ -35,8 +35,8 @@ CompensationJob hframe_job() {
   for (const auto& a : j.at("axes"))
     job.axes.push_back({a.at("name"), to_vector(a.at("desired")), {}, {}});
   const auto& model = j.at("coupled")[0].at("plant").at("model");
-  MimoStateSpaceModel ss{to_matrix(model.at("A")), to_matrix(model.at("B")),
-                         to_matrix(model.at("C")), to_matrix(model.at("D")), std::nullopt};
+  MimoStateSpaceModel ss{to_matrix(model.at("a")), to_matrix(model.at("b")),
+                         to_matrix(model.at("c")), to_matrix(model.at("d")), std::nullopt};
   job.coupled.push_back({{"x", "y"}, ss});
   job.spline.degree = j.at("spline").at("degree");
   job.spline.control_points = j.at("spline").at("control_points").get<int>();

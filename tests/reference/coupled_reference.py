@@ -168,8 +168,8 @@ def main():
         "axes": [{"name": names[j], "desired": xd[j].tolist()} for j in range(2)],
         "coupled": [{"axes": names, "plant": {
             "name": "hframe-xy",
-            "model": {"type": "mimo_state_space", "A": A.tolist(), "B": B.tolist(),
-                      "C": C.tolist(), "D": D.tolist()}}}],
+            "model": {"type": "mimo_state_space", "a": A.tolist(), "b": B.tolist(),
+                      "c": C.tolist(), "d": D.tolist()}}}],
         "spline": {"degree": DEGREE, "control_points": CONTROL_POINTS},
     }
     os.makedirs(DATA, exist_ok=True)

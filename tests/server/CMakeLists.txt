@@ -7,9 +7,11 @@ add_executable(quell_codec_tests
   result_codec_test.cpp
   shortest_double_test.cpp
   enums_test.cpp
-  measurement_codec_test.cpp)
+  measurement_codec_test.cpp
+  coupled_codec_test.cpp)
 target_link_libraries(quell_codec_tests PRIVATE quell::codec GTest::gmock GTest::gtest_main
                                                 quell_warnings)
+target_compile_definitions(quell_codec_tests PRIVATE QUELL_TEST_DATA_DIR="${QUELL_TEST_DATA_DIR}")
 gtest_discover_tests(quell_codec_tests DISCOVERY_TIMEOUT 30)
 
 # The program is spawned as a process: exit codes and streams are what a user sees.

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <string>
 
+#include "coupled_codec.hpp"
 #include "job_sections.hpp"
 #include "json_node.hpp"
 #include "quell/codec/json_codec.hpp"
@@ -68,22 +69,33 @@ PlantModel read_axis_plant(const JsonNode& axis, const VersionedPlantResolver& r
 
 namespace {
 
-AxisJob read_axis(const JsonNode& axis, const VersionedPlantResolver& resolve) {
+AxisJob read_axis(const JsonNode& axis, const VersionedPlantResolver& resolve,
+                  const std::vector<CoupledGroup>& coupled) {
   axis.expect_object({"name", "desired", "plant", "plant_id", "plant_version"});
   AxisJob result;
   result.name = axis.required("name").string(kMaxNameLength);
   result.desired = read_desired(axis.required("desired"));
+  // A grouped axis' dynamics are its group's MIMO plant (per-axis comparisons take its
+  // diagonal channel): a plant of its own would be ignored, so it is refused.
+  if (const std::string group = detail::coupled_group_path(coupled, result.name); !group.empty()) {
+    for (const char* key : {"plant", "plant_id", "plant_version"})
+      if (const auto node = axis.optional(key))
+        node->fail("axis '" + result.name + "' is in " + group + ", whose plant it uses; leave " +
+                   key + " out");
+    return result;
+  }
   result.plant = detail::read_axis_plant(axis, resolve);
   return result;
 }
 
-std::vector<AxisJob> read_axes(const JsonNode& axes, const VersionedPlantResolver& resolve) {
+std::vector<AxisJob> read_axes(const JsonNode& axes, const VersionedPlantResolver& resolve,
+                               const std::vector<CoupledGroup>& coupled) {
   const std::size_t count = axes.expect_array(kMaxAxes);
   std::vector<AxisJob> result;
   result.reserve(count);
   for (std::size_t i = 0; i < count; ++i) {
     const JsonNode axis = axes.element(i);
-    result.push_back(read_axis(axis, resolve));
+    result.push_back(read_axis(axis, resolve, coupled));
     // Names key the result's axes and the CSV columns: they must be unique.
     for (std::size_t j = 0; j < i; ++j) {
       if (result[j].name == result[i].name) {
@@ -157,10 +169,12 @@ CompensationJob read_job(const json& job, const VersionedPlantResolver& resolve)
   if (is_toolpath_job(job)) return read_toolpath_job(job, resolve).job;
   const JsonNode root(job, "");
   root.expect_object({"sample_time_s", "axes", "spline", "limits", "initial_conditions",
-                      "tracking_weights", "settle_s", "lookahead", "compare"});
+                      "tracking_weights", "settle_s", "lookahead", "compare", "coupled"});
   CompensationJob result;
   result.sample_time_s = root.required("sample_time_s").positive_number();
-  result.axes = read_axes(root.required("axes"), resolve);
+  if (const auto coupled = root.optional("coupled"))
+    result.coupled = detail::read_coupled(*coupled);
+  result.axes = read_axes(root.required("axes"), resolve, result.coupled);
   detail::read_job_options(root, result);
   detail::check_problem_size(root, result);
   return result;

@@ -3,6 +3,7 @@
 #include <string>
 #include <vector>
 
+#include "coupled_codec.hpp"
 #include "json_node.hpp"
 #include "quell/codec/enums.hpp"
 #include "quell/codec/frf_codec.hpp"
@@ -48,8 +49,10 @@ std::vector<std::complex<double>> read_roots(const JsonNode& node, bool allow_em
   return roots;
 }
 
+}  // namespace
+
 // Row-major nested arrays [[a00, a01], [a10, a11]]; every row as long as the first.
-Eigen::MatrixXd read_matrix(const JsonNode& node) {
+Eigen::MatrixXd detail::read_matrix(const JsonNode& node) {
   const std::size_t rows = node.expect_array(kMaxPlantOrder);
   const std::size_t cols = node.element(0).expect_array(kMaxPlantOrder);
   Eigen::MatrixXd matrix(rows, cols);
@@ -65,6 +68,10 @@ Eigen::MatrixXd read_matrix(const JsonNode& node) {
   }
   return matrix;
 }
+
+namespace {
+
+using detail::read_matrix;
 
 void expect_shape(const JsonNode& node, const Eigen::MatrixXd& matrix, Eigen::Index rows,
                   Eigen::Index cols, const char* shape) {
@@ -140,6 +147,11 @@ PlantModel read_model(const JsonNode& model) {
   const JsonNode type_node = model.required("type");
   const std::string type = type_node.string(kMaxNameLength);
   const auto model_type = enum_from_string<ModelType>(type);
+  if (!model_type && type.starts_with("mimo_")) {
+    type_node.fail("a '" + type +
+                   "' model describes a group of axes: give it inline as a job's "
+                   "coupled[].plant, not as an axis plant");
+  }
   if (!model_type) {
     type_node.fail("unknown model type '" + type + "' (allowed: " + enum_names<ModelType>() + ")");
   }

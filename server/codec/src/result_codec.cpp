@@ -4,6 +4,7 @@
 #include <string>
 #include <vector>
 
+#include "coupled_codec.hpp"
 #include "quell/codec/enums.hpp"
 #include "quell/codec/json_codec.hpp"
 #include "quell/codec/measurement_codec.hpp"
@@ -118,6 +119,7 @@ json result_without_axes(const CompensationResult& result, const std::string& jo
                  {"status", enum_to_string(status)},
                  {"sample_time_s", result.sample_time_s}};
   if (result.contour) object["contour"] = contour_to_json(*result.contour);
+  if (!result.coupled.empty()) object["coupled"] = detail::coupled_to_json(result.coupled);
   object["solver"] = solver_to_json(result.solver);
   if (status == JobStatus::kFailed) {
     // Same shape as the REST error objects of C5; the code is the solver status.

@@ -1,0 +1,110 @@
+// C2 "coupled" and C3 "coupled": the field mapping and one test per refusal.
+#include <fstream>
+
+#include <gtest/gtest.h>
+
+#include "codec_test_support.hpp"
+#include "quell/codec/json_codec.hpp"
+
+namespace quell::codec {
+namespace {
+
+using testing::expect_invalid;
+using testing::json;
+
+/// Two axes, x and y, coupled through one 2x2 modal plant: x's command drives a 25 Hz mode
+/// seen on both outputs, y's a 40 Hz mode seen on y; G(0) = I, G_xy = 0.
+json coupled_job() {
+  json job = testing::valid_job();
+  job["axes"] = json::array({testing::axis("x"), testing::axis("y")});
+  for (auto& a : job["axes"]) a.erase("plant");
+  const double w1 = 2 * M_PI * 25, w2 = 2 * M_PI * 40;
+  job["coupled"] =
+      json::array({{{"axes", {"x", "y"}},
+                    {"plant",
+                     {{"name", "gantry"},
+                      {"model",
+                       {{"type", "mimo_modal"},
+                        {"modes", json::array({{{"frequency_hz", 25},
+                                                {"damping_ratio", 0.05},
+                                                {"input_shape", {w1 * w1, 0.0}},
+                                                {"output_shape", {1.0, 0.2}}},
+                                               {{"frequency_hz", 40},
+                                                {"damping_ratio", 0.05},
+                                                {"input_shape", {-0.2 * w2 * w2, w2 * w2}},
+                                                {"output_shape", {0.0, 1.0}},
+                                                {"output_velocity_shape", {0.0, 0.0}}}})}}}}}}});
+  return job;
+}
+
+void expect_job_invalid(const json& job, const std::string& field, const std::string& problem) {
+  expect_invalid([&] { job_from_json(job, no_stored_plants()); }, field, problem);
+}
+
+TEST(CoupledCodec, ReadsTheGroupAndItsModalPlant) {
+  const CompensationJob job = job_from_json(coupled_job(), no_stored_plants());
+  ASSERT_EQ(job.coupled.size(), 1u);
+  EXPECT_EQ(job.coupled[0].axes, (std::vector<std::string>{"x", "y"}));
+  const auto& modal = std::get<MimoModalModel>(job.coupled[0].plant);
+  ASSERT_EQ(modal.modes.size(), 2u);
+  EXPECT_DOUBLE_EQ(modal.modes[1].input_shape(1), std::pow(2 * M_PI * 40, 2));
+  EXPECT_EQ(modal.modes[1].output_velocity_shape.size(), 2);
+  EXPECT_EQ(modal.modes[0].output_velocity_shape.size(), 0);
+}
+
+TEST(CoupledCodec, ReadsTheHFrameStateSpaceJob) {
+  std::ifstream in(std::string(QUELL_TEST_DATA_DIR) + "/coupled/hframe_job.json");
+  const CompensationJob job = job_from_json(json::parse(in), no_stored_plants());
+  const auto& ss = std::get<MimoStateSpaceModel>(job.coupled.at(0).plant);
+  EXPECT_EQ(ss.b.rows(), 6);
+  EXPECT_EQ(ss.b.cols(), 2);
+  EXPECT_EQ(ss.c.rows(), 2);
+  EXPECT_FALSE(ss.sample_time_s);
+}
+
+TEST(CoupledCodec, RefusesWhatItCannotUse) {
+  json job = coupled_job();
+  job["axes"][1]["plant"] = {{"model", testing::modal_model()}};
+  expect_job_invalid(job, "axes[1].plant", "is in coupled[0], whose plant it uses");
+  job = coupled_job();
+  job["coupled"][0]["plant"]["model"]["type"] = "mimo";
+  expect_job_invalid(job, "coupled[0].plant.model.type", "allowed: mimo_state_space, mimo_modal");
+  job = coupled_job();
+  job["coupled"][0]["plant"]["model"]["modes"][0]["input_shape"] = {1.0};
+  expect_job_invalid(job, "coupled[0].plant.model.modes[0].input_shape",
+                     "one value per axis of the group (2)");
+  job = coupled_job();
+  job["coupled"][0]["axes"][1] = "z";
+  job["axes"][1]["plant"] = {{"model", testing::modal_model()}};
+  expect_job_invalid(job, "coupled[0].axes[1]", "unknown axis 'z'");
+  job = coupled_job();
+  job["coupled"][0]["axs"] = 1;
+  expect_job_invalid(job, "coupled[0].axs", "did you mean 'axes'");
+  job = coupled_job();
+  job["lookahead"] = {{"mode", "limited"}, {"window_samples", 100}, {"commit_samples", 20}};
+  expect_job_invalid(job, "lookahead.mode", "full look-ahead only");
+  // A MIMO model is not an axis plant.
+  json plant = {{"model", {{"type", "mimo_modal"}, {"modes", json::array()}}}};
+  expect_invalid([&] { plant_from_json(plant); }, "model.type", "coupled[].plant");
+}
+
+TEST(CoupledCodec, ResultHasTheCouplingBlock) {
+  const CompensationJob job = job_from_json(coupled_job(), no_stored_plants());
+  const CompensationResult result = compensate(job);
+  ASSERT_TRUE(result.succeeded()) << result.solver.message;
+  const json c3 = json::parse(result_to_json_text(result, "j1", {}));
+  ASSERT_EQ(c3.at("coupled").size(), 1u);
+  const json& group = c3["coupled"][0];
+  EXPECT_EQ(group.at("axes"), json({"x", "y"}));
+  EXPECT_EQ(group.at("per_axis_fbs").size(), 2u);
+  ASSERT_EQ(group.at("cross_coupling").size(), 2u);
+  const json& yx = group["cross_coupling"][1];
+  EXPECT_EQ(yx.at("output"), "y");
+  EXPECT_EQ(yx.at("input"), "x");
+  EXPECT_EQ(yx.at("series").size(), 201u);
+  EXPECT_GT(yx.at("peak").get<double>(), 1e-3);  // the shared mode moves y with x's command
+  EXPECT_EQ(group["cross_coupling"][0].at("peak").get<double>(), 0.0);  // G_xy = 0
+}
+
+}  // namespace
+}  // namespace quell::codec
