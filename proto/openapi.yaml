@@ -343,6 +343,13 @@ paths:
         `learn_from.measurement`). The result adds `learn_from`, `series_id` and
         `axes[i].learning`.
 
+        `coupled [{axes, plant}]` (claim 11): axes whose dynamics are coupled, solved jointly
+        through one inline MIMO plant (`model.type` `mimo_state_space` with `a`, `b` (nx x axes),
+        `c` (axes x nx), `d`, optional `sample_time_s`; or `mimo_modal` with modes of
+        `frequency_hz`, `damping_ratio`, `input_shape`, `output_shape`). A grouped axis gives no
+        `plant`; full look-ahead only; no `compare`. The result adds `coupled[]`: per-axis FBS
+        (diagonal channels only) run on the coupled plant, and the cross-coupling terms.
+
         `toolpath {gcode | polyline}` with `machine` (instead of `axes`; issue 17): the toolpath
         is planned on the machine (exact arcs, junction-deviation corners, look-ahead, per-axis
         velocity/acceleration limits, optional S-curve) at `machine.sample_time_s`; the machine

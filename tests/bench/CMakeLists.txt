@@ -71,3 +71,8 @@ if(TARGET quell)
   target_compile_definitions(quell_bench_toolpath PRIVATE QUELL_CLI_PATH="$<TARGET_FILE:quell>")
   add_dependencies(quell_bench_toolpath quell)
 endif()
+
+# Coupled axes (claim 11): the joint solve of an H-frame group vs the plain per-axis solve.
+add_executable(quell_bench_coupled bench_coupled.cpp)
+quell_bench_reads_test_data(quell_bench_coupled)
+target_link_libraries(quell_bench_coupled PRIVATE benchmark::benchmark)

@@ -50,6 +50,13 @@ if(TARGET quell-controller AND QUELL_NODE_FOR_TESTS)
   set_tests_properties(integration.rest_learning_series PROPERTIES TIMEOUT 300)
 endif()
 
+# Coupled axes over REST (claim 11): the H-frame job against its dense reference.
+add_executable(quell_coupled_integration_tests coupled_api_test.cpp json_schema.cpp)
+target_link_libraries(quell_coupled_integration_tests PRIVATE quell_test_server GTest::gmock
+  GTest::gtest_main quell_warnings)
+gtest_discover_tests(quell_coupled_integration_tests DISCOVERY_TIMEOUT 30
+                     TEST_PREFIX integration. PROPERTIES TIMEOUT 120)
+
 # Toolpath jobs over REST (issue 17): G-code in, result.gcode out and re-read.
 add_executable(quell_toolpath_integration_tests toolpath_api_test.cpp json_schema.cpp)
 target_link_libraries(quell_toolpath_integration_tests PRIVATE quell_test_server quell::core
