@@ -1,6 +1,7 @@
 // Claim 11: all axes of a coupled group in one least squares / QP. The unknowns are stacked,
 // P = [p'_1; ...; p'_m], and output i sees sum_j G_ij N p'_j: the filtered basis of every input
-// through every output. Dense (O(m^2 E n) memory): groups are a few axes of moderate length.
+// through every output. The normal matrix is dense over all axes, (m n)^2: groups are a few
+// axes; long jobs pay O((m n)^3) for its factor (no stage form yet).
 #include "coupled_solve.hpp"
 
 #include <algorithm>
@@ -36,21 +37,31 @@ std::vector<Eigen::MatrixXd> filtered_columns(const MimoSystem& sys, int input,
   return F;
 }
 
-/// |R P| <= limit at every sample (row) of every block; rows are stacked-unknown rows.
+/// |R P| <= limit at every sample (row) of every block. A block is dense over the stacked
+/// unknowns (an output limit: every input through that output) or banded on one axis' block
+/// (a command limit: N_r p_j).
 class JointLimits final : public ConstraintOracle {
  public:
   struct Block {
-    Eigen::MatrixXd R;
+    Eigen::MatrixXd R;                     ///< dense rows, or empty
+    const BandedMatrix* banded = nullptr;  ///< N_r of one axis, at column offset
+    Eigen::Index offset = 0;
     double limit = 0;
     std::string label;  ///< "limits.command.velocity on axis 'x'"
+    Eigen::Index rows() const { return banded ? banded->rows() : R.rows(); }
+    Eigen::VectorXd times(const Eigen::VectorXd& p) const {
+      return banded ? Eigen::VectorXd(*banded * Eigen::VectorXd(p.segment(offset, banded->cols)))
+                    : Eigen::VectorXd(R * p);
+    }
   };
-  JointLimits(std::vector<Block> blocks, double ts) : blocks_(std::move(blocks)), ts_(ts) {}
+  JointLimits(std::vector<Block> blocks, Eigen::Index unknowns, double ts)
+      : blocks_(std::move(blocks)), unknowns_(unknowns), ts_(ts) {}
 
   long most_violated(const Eigen::VectorXd& p, double tolerance) override {
     long best = -1;
     double worst = tolerance;
     for (std::size_t b = 0; b < blocks_.size(); ++b) {
-      const Eigen::VectorXd v = blocks_[b].R * p;
+      const Eigen::VectorXd v = blocks_[b].times(p);
       for (Eigen::Index k = 0; k < v.size(); ++k) {
         const double ratio = std::abs(v(k)) / blocks_[b].limit - 1.0;
         if (ratio > worst) {
@@ -63,9 +74,15 @@ class JointLimits final : public ConstraintOracle {
   }
   LinearConstraint constraint(long id) override {
     const auto [b, k, below] = decode(id);
-    // v <= L as -v >= -L; v >= -L as v >= -L.
-    LinearConstraint row{blocks_[b].R.row(k).transpose(), -blocks_[b].limit};
-    if (!below) row.a = -row.a;
+    const Block& block = blocks_[b];
+    LinearConstraint row{Eigen::VectorXd::Zero(unknowns_), -block.limit};
+    if (block.banded) {
+      row.a.segment(block.offset + block.banded->first_col[k], block.banded->width) =
+          block.banded->values.row(k).transpose();
+    } else {
+      row.a = block.R.row(k).transpose();
+    }
+    if (!below) row.a = -row.a;  // v <= L as -v >= -L; v >= -L as it is
     return row;
   }
   std::string describe(long id) const override {
@@ -76,19 +93,34 @@ class JointLimits final : public ConstraintOracle {
   }
   double worst_ratio(const Eigen::VectorXd& p) const {
     double worst = 0;
-    for (const Block& b : blocks_) worst = std::max(worst, max_abs(b.R * p) / b.limit);
+    for (const Block& b : blocks_) worst = std::max(worst, max_abs(b.times(p)) / b.limit);
     return worst;
   }
 
  private:
   std::tuple<std::size_t, Eigen::Index, bool> decode(long id) const {
-    const Eigen::Index rows = blocks_.front().R.rows();
+    const Eigen::Index rows = blocks_.front().rows();
     const long sample = id / 2;
     return {static_cast<std::size_t>(sample / rows), sample % rows, (id % 2) == 1};
   }
   std::vector<Block> blocks_;
+  Eigen::Index unknowns_;
   double ts_;
 };
+
+/// (G_ij N)^T (G_ik N) column by column: column d through G_ik, then the adjoint pass of
+/// G_ij (O(n E nx^2) time, O(E) memory; no dense G N).
+Eigen::MatrixXd cross_gram(const LinearSystem& gij, const LinearSystem& gik,
+                           const BandedMatrix& N) {
+  Eigen::MatrixXd X(N.cols, N.cols);
+  Eigen::VectorXd unit = Eigen::VectorXd::Zero(N.cols);
+  for (int d = 0; d < N.cols; ++d) {
+    unit(d) = 1;
+    X.col(d) = filtered_transpose_times(gij, N, simulate(gik, N * unit));
+    unit(d) = 0;
+  }
+  return X;
+}
 
 struct JointSolution {
   SolverStatus status = SolverStatus::kIllConditioned;
@@ -98,8 +130,10 @@ struct JointSolution {
   int iterations = 0;
 };
 
-/// One joint solve on `sys` (the coupled plant, or its diagonal part for per-axis FBS).
-JointSolution solve_joint(const CompensationJob& job, const MimoSystem& sys,
+/// One joint solve on `sys`; `diagonal_only` keeps the channels G_jj alone (per-axis FBS).
+/// H_jk = sum_i (G_ij N)^T (G_ik N): the diagonal blocks by the filtered Gramian (gram.cpp),
+/// the others by cross_gram; only output limits need the dense G N rows.
+JointSolution solve_joint(const CompensationJob& job, const MimoSystem& sys, bool diagonal_only,
                           const std::vector<std::string>& names, const SampledBasis& basis,
                           const std::vector<Eigen::VectorXd>& targets0,
                           const std::vector<std::vector<Eigen::VectorXd>>& derivative_targets,
@@ -112,35 +146,40 @@ JointSolution solve_joint(const CompensationJob& job, const MimoSystem& sys,
   std::vector<JointLimits::Block> blocks;
   for (int order = 0; order <= kMaxOrder; ++order) {
     const double w = order == 0 ? 1.0 : job.tracking_weights[order - 1];
-    const bool output_limited = order > 0 && job.limits.output.by_order[order - 1].has_value();
-    if (order > 0 && job.limits.command.by_order[order - 1]) {
-      for (int j = 0; j < m; ++j) {
-        JointLimits::Block block{Eigen::MatrixXd::Zero(basis.N(order).rows(), m * n),
-                                 *job.limits.command.by_order[order - 1],
-                                 std::string("limits.command.") + kOrderNames[order - 1] +
-                                     " on axis '" + names[j] + "'"};
-        block.R.middleCols(j * n, n) = basis.N(order).to_dense();
-        blocks.push_back(std::move(block));
-      }
-    }
-    if (!(w > 0) && !output_limited) continue;
-    // F[j][i]: output i through input j; rows of output i are [F[0][i] ... F[m-1][i]].
-    std::vector<std::vector<Eigen::MatrixXd>> F;
-    for (int j = 0; j < m; ++j) F.push_back(filtered_columns(sys, j, basis.N(order)));
-    for (int i = 0; i < sys.outputs(); ++i) {
-      if (w > 0) {
+    if (order > 0 && job.limits.command.by_order[order - 1])
+      for (int j = 0; j < m; ++j)
+        blocks.push_back({{},
+                          &basis.N(order),
+                          static_cast<Eigen::Index>(j) * n,
+                          *job.limits.command.by_order[order - 1],
+                          std::string("limits.command.") + kOrderNames[order - 1] + " on axis '" +
+                              names[j] + "'"});
+    if (w > 0) {
+      const BandedMatrix& N = basis.N(order);
+      const double w2 = w * w;
+      for (int i = 0; i < sys.outputs(); ++i) {
         const Eigen::VectorXd& t = order == 0 ? targets0[i] : derivative_targets[i][order - 1];
         for (int j = 0; j < m; ++j) {
-          ne.b.segment(j * n, n).noalias() += w * w * F[j][i].transpose() * t;
-          for (int k = j; k < m; ++k)
-            ne.H.block(j * n, k * n, n, n).noalias() += w * w * F[j][i].transpose() * F[k][i];
+          if (diagonal_only && j != i) continue;
+          const LinearSystem g = channel(sys, i, j);
+          ne.b.segment(j * n, n) += w2 * filtered_transpose_times(g, N, t);
+          ne.H.block(j * n, j * n, n, n) += w2 * filtered_gram(g, N);
+          if (diagonal_only) continue;
+          for (int k = j + 1; k < m; ++k)
+            ne.H.block(j * n, k * n, n, n) += w2 * cross_gram(g, channel(sys, i, k), N);
         }
       }
-      if (output_limited) {
+    }
+    if (order > 0 && job.limits.output.by_order[order - 1]) {
+      std::vector<std::vector<Eigen::MatrixXd>> F;  // F[j][i]: output i through input j
+      for (int j = 0; j < m; ++j) F.push_back(filtered_columns(sys, j, basis.N(order)));
+      for (int i = 0; i < sys.outputs(); ++i) {
         JointLimits::Block block{
-            Eigen::MatrixXd(basis.N(order).rows(), m * n), *job.limits.output.by_order[order - 1],
+            Eigen::MatrixXd::Zero(basis.N(order).rows(), m * n), nullptr, 0,
+            *job.limits.output.by_order[order - 1],
             std::string("limits.output.") + kOrderNames[order - 1] + " on axis '" + names[i] + "'"};
-        for (int j = 0; j < m; ++j) block.R.middleCols(j * n, n) = F[j][i];
+        for (int j = 0; j < m; ++j)
+          if (!diagonal_only || j == i) block.R.middleCols(j * n, n) = F[j][i];
         blocks.push_back(std::move(block));
       }
     }
@@ -182,7 +221,7 @@ JointSolution solve_joint(const CompensationJob& job, const MimoSystem& sys,
         return out;
       }
     }
-  JointLimits limits(std::move(blocks), ts);
+  JointLimits limits(std::move(blocks), static_cast<Eigen::Index>(m) * n, ts);
   const QpResult qp = solve_qp(factor, ne.b, eq, limits);
   out.iterations = qp.iterations;
   switch (qp.status) {
@@ -315,7 +354,7 @@ CoupledSolve solve_coupled_group(const CompensationJob& job, std::size_t g, cons
   CoupledSolve out;
   out.group.axes = group.axes;
   const JointSolution joint =
-      solve_joint(job, sys, group.axes, basis, targets0, derivative_targets, eq);
+      solve_joint(job, sys, false, group.axes, basis, targets0, derivative_targets, eq);
   out.status = joint.status;
   out.message = joint.message;
   out.rcond = joint.rcond;
@@ -358,7 +397,7 @@ CoupledSolve solve_coupled_group(const CompensationJob& job, std::size_t g, cons
     }
   // Per-axis FBS for comparison: each axis solved on G_jj alone, then run on the coupled plant.
   const JointSolution separate =
-      solve_joint(job, diagonal_part(sys), group.axes, basis, targets0, derivative_targets, eq);
+      solve_joint(job, sys, true, group.axes, basis, targets0, derivative_targets, eq);
   if (separate.status == SolverStatus::kOptimal) {
     const Eigen::MatrixXd Ys = simulate(sys, commands(basis, separate.P, m));
     for (int i = 0; i < m; ++i) {
@@ -383,14 +422,12 @@ double coupled_memory_bytes(const CompensationJob& job, double samples, double n
   double peak = 0;
   for (const CoupledGroup& group : job.coupled) {
     const double m = static_cast<double>(group.axes.size());
-    double limit_rows = 0;  // dense limit blocks, each samples x m n
-    for (int r = 0; r < kMaxOrder; ++r)
-      limit_rows +=
-          (job.limits.command.by_order[r] ? m : 0) + (job.limits.output.by_order[r] ? m : 0);
-    const double filtered = m * m * samples * n * 8;  // one order's F at a time
-    const double normal = 3 * 8 * (m * n) * (m * n);
+    double output_limits = 0;  // orders with an output limit: dense G N and its limit rows
+    for (int r = 0; r < kMaxOrder; ++r) output_limits += job.limits.output.by_order[r] ? 1 : 0;
+    const double dense_rows = output_limits > 0 ? 2 * m * m * samples * n * 8 : 0;
+    const double normal = 3 * 8 * (m * n) * (m * n);  // H, its factor, the polarization terms
     const double series = m * (m - 1) * samples * (8 + 24) + 4 * m * samples * 8;
-    peak = std::max(peak, filtered + limit_rows * samples * m * n * 8 + normal + series);
+    peak = std::max(peak, output_limits * dense_rows + normal + series);
   }
   return peak;
 }

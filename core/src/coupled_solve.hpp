@@ -36,7 +36,7 @@ CoupledSolve solve_coupled_group(const CompensationJob& job, std::size_t group,
                                  const std::vector<Eigen::VectorXd>& desired,
                                  const std::vector<Eigen::VectorXd>& initial);
 
-/// Peak bytes of the joint solves (dense filtered bases, normal matrix, limit rows, coupling
+/// Peak bytes of the joint solves (normal matrix, dense filtered rows of output limits, coupling
 /// series) over the groups, for estimate_memory.
 double coupled_memory_bytes(const CompensationJob& job, double samples, double control_points);
 

@@ -151,23 +151,6 @@ LinearSystem channel(const MimoSystem& sys, int output, int input) {
   return s;
 }
 
-MimoSystem diagonal_part(const MimoSystem& sys) {
-  const int n = sys.order(), m = sys.inputs();
-  MimoSystem d;
-  d.A = Eigen::MatrixXd::Zero(n * m, n * m);
-  d.B = Eigen::MatrixXd::Zero(n * m, m);
-  d.C = Eigen::MatrixXd::Zero(m, n * m);
-  d.D = Eigen::MatrixXd::Zero(m, m);
-  d.sample_time_s = sys.sample_time_s;
-  for (int i = 0; i < m; ++i) {
-    d.A.block(i * n, i * n, n, n) = sys.A;
-    d.B.block(i * n, i, n, 1) = sys.B.col(i);
-    d.C.block(i, i * n, 1, n) = sys.C.row(i);
-    d.D(i, i) = sys.D(i, i);
-  }
-  return d;
-}
-
 Eigen::MatrixXd simulate(const MimoSystem& sys, const Eigen::MatrixXd& U) {
   Eigen::MatrixXd Y(U.rows(), sys.outputs());
   Eigen::VectorXd s = Eigen::VectorXd::Zero(sys.order()), next(sys.order());

@@ -61,9 +61,6 @@ MimoSystem discretize_zoh(const MimoSystem& system, double sample_time_s);
 /// The SISO channel G_ij: input j to output i.
 LinearSystem channel(const MimoSystem& system, int output, int input);
 
-/// Only the diagonal channels G_ii, stacked block-diagonally: what per-axis compensation sees.
-MimoSystem diagonal_part(const MimoSystem& system);
-
 /// Outputs (rows x outputs) from rest driven by inputs U (rows x inputs).
 Eigen::MatrixXd simulate(const MimoSystem& system, const Eigen::MatrixXd& U);
 
