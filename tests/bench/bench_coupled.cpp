@@ -65,7 +65,7 @@ BENCHMARK(BM_Coupled_PerAxis)->Arg(1)->Arg(2)->Arg(4)->Unit(benchmark::kMillisec
 
 void BM_Coupled_JointVelocityLimit(benchmark::State& state) {
   quell::CompensationJob job = hframe(static_cast<int>(state.range(0)), true);
-  job.limits.command.velocity() = 180;  // binds: the unconstrained X command peaks near 230
+  job.limits.command.velocity() = 180;  // binds: the desired X move peaks at 256 mm/s
   for (auto _ : state) benchmark::DoNotOptimize(quell::compensate(job));
 }
 BENCHMARK(BM_Coupled_JointVelocityLimit)->Arg(1)->Unit(benchmark::kMillisecond);

@@ -4,7 +4,8 @@
 //   C1 is stored (201); C1-refused gets exactly C1-refused-response;
 //   C2 is queued (202) and succeeds, and its result has every key of C3 with the same type
 //   and the same numbers (to the 4 significant digits printed; arrays as far as shown);
-//   C2-refused gets exactly C2-refused-response; C7 posted to the C2 job gives C7-response.
+//   C2-refused gets exactly C2-refused-response; C7 posted to the C2 job gives C7-response;
+//   C2-coupled succeeds with C3-coupled's keys and numbers.
 // Ids, times and solve_ms differ from run to run and are not compared.
 //
 //   node tests/docs/proto_examples.mjs QUELL REPO_ROOT
@@ -21,7 +22,7 @@ for (const m of page.matchAll(/<!-- example: ([\w-]+) -->\n```json\n([\s\S]*?)\n
   examples[m[1]] = JSON.parse(m[2]);
 }
 for (const name of ['C1', 'C1-refused', 'C1-refused-response', 'C2', 'C2-refused',
-  'C2-refused-response', 'C3', 'C7', 'C7-response']) {
+  'C2-refused-response', 'C3', 'C7', 'C7-response', 'C2-coupled', 'C3-coupled']) {
   assert.ok(examples[name], `proto/README.md has no example ${name}`);
 }
 
@@ -99,7 +100,17 @@ try {
   const measurement = await call('POST', `/jobs/${job.body.id}/measurements`, examples.C7);
   assert.equal(measurement.status, 201, JSON.stringify(measurement.body));
   matches(examples['C7-response'], measurement.body, 'C7 response');
-  console.log(`proto examples: C1, C2 -> C3, C7 and both refusals as the page shows (${base})`);
+  const coupled = await call('POST', '/jobs', examples['C2-coupled']);
+  assert.equal(coupled.status, 202, JSON.stringify(coupled.body));
+  let coupledStatus = coupled.body.status;
+  for (let i = 0; i < 300 && !['succeeded', 'failed', 'cancelled'].includes(coupledStatus); ++i) {
+    await new Promise((r) => setTimeout(r, 100));
+    coupledStatus = (await call('GET', `/jobs/${coupled.body.id}`)).body.status;
+  }
+  assert.equal(coupledStatus, 'succeeded');
+  matches(examples['C3-coupled'], (await call('GET', `/jobs/${coupled.body.id}/result`)).body,
+    'C3-coupled');
+  console.log(`proto examples: C1, C2 -> C3, C7, C2-coupled -> C3-coupled and both refusals as the page shows (${base})`);
 } finally {
   server.kill('SIGTERM');
   fs.rmSync(data, { recursive: true, force: true });
