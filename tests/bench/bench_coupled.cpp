@@ -6,18 +6,13 @@
 
 #include <nlohmann/json.hpp>
 
+#include "core/reference.hpp"
 #include "quell/job.hpp"
 #include "quell/mimo.hpp"
 
 namespace {
 
-Eigen::MatrixXd to_matrix(const nlohmann::json& rows) {
-  Eigen::MatrixXd m(rows.size(), rows.at(0).size());
-  for (std::size_t r = 0; r < rows.size(); ++r)
-    for (std::size_t c = 0; c < rows[r].size(); ++c)
-      m(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(c)) = rows[r][c].get<double>();
-  return m;
-}
+using quell::testing::to_matrix;
 
 /// tests/data/coupled/hframe_job.json with its move repeated `repeats` times (y mirrored on odd
 /// repeats so that the path stays continuous), 100 control points per repeat.

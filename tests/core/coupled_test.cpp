@@ -11,20 +11,13 @@ namespace quell {
 namespace {
 
 using testing::read_json;
+using testing::to_matrix;
 using testing::to_vector;
 
 const nlohmann::json& coupled_reference() {
   static const nlohmann::json ref =
       read_json(std::string(QUELL_REFERENCE_DIR) + "/coupled_reference.json");
   return ref;
-}
-
-Eigen::MatrixXd to_matrix(const nlohmann::json& rows) {
-  Eigen::MatrixXd m(rows.size(), rows.at(0).size());
-  for (std::size_t r = 0; r < rows.size(); ++r)
-    for (std::size_t c = 0; c < rows[r].size(); ++c)
-      m(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(c)) = rows[r][c].get<double>();
-  return m;
 }
 
 /// The job file the script wrote, as a core job (no codec).

@@ -29,6 +29,15 @@ inline Eigen::VectorXd to_vector(const nlohmann::json& a) {
   return v;
 }
 
+/// Row-major nested arrays [[a00, a01], ...] (the C1 state-space matrices).
+inline Eigen::MatrixXd to_matrix(const nlohmann::json& rows) {
+  Eigen::MatrixXd m(rows.size(), rows.at(0).size());
+  for (std::size_t r = 0; r < rows.size(); ++r)
+    for (std::size_t c = 0; c < rows[r].size(); ++c)
+      m(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(c)) = rows[r][c].get<double>();
+  return m;
+}
+
 inline ModalModel modal_from(const nlohmann::json& model) {
   ModalModel m;
   for (const auto& mode : model.at("modes"))
