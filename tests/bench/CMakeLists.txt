@@ -89,3 +89,8 @@ add_executable(quell_bench_spline_search bench_spline_search.cpp)
 quell_bench_reads_test_data(quell_bench_spline_search)
 target_link_libraries(quell_bench_spline_search PRIVATE benchmark::benchmark)
 target_include_directories(quell_bench_spline_search PRIVATE ${PROJECT_SOURCE_DIR}/core/src)
+
+# Coupled axes (claim 11): the joint solve of an H-frame group vs the plain per-axis solve.
+add_executable(quell_bench_coupled bench_coupled.cpp)
+quell_bench_reads_test_data(quell_bench_coupled)
+target_link_libraries(quell_bench_coupled PRIVATE benchmark::benchmark)

@@ -5,7 +5,8 @@
 //   C2 is queued (202) and succeeds, and its result has every key of C3 with the same type
 //   and the same numbers (to the 4 significant digits printed; arrays as far as shown);
 //   C2-objective succeeds with its command inside its travel; C2-refused gets exactly
-//   C2-refused-response; C7 posted to the C2 job gives C7-response.
+//   C2-refused-response; C7 posted to the C2 job gives C7-response; C2-coupled succeeds
+//   with C3-coupled's keys and numbers.
 // Ids, times and solve_ms differ from run to run and are not compared.
 //
 //   node tests/docs/proto_examples.mjs QUELL REPO_ROOT
@@ -23,7 +24,8 @@ for (const m of page.matchAll(/<!-- example: ([\w-]+) -->\n```json\n([\s\S]*?)\n
 }
 for (const name of ['C1', 'C1-refused', 'C1-refused-response', 'C2', 'C2-objective',
   'C2-refused',
-  'C2-refused-response', 'C3', 'C7', 'C7-response', 'C2-spline-auto', 'C3-spline-auto']) {
+  'C2-refused-response', 'C3', 'C7', 'C7-response', 'C2-spline-auto', 'C3-spline-auto',
+  'C2-coupled', 'C3-coupled']) {
   assert.ok(examples[name], `proto/README.md has no example ${name}`);
 }
 
@@ -126,7 +128,12 @@ try {
   const measurement = await call('POST', `/jobs/${job.body.id}/measurements`, examples.C7);
   assert.equal(measurement.status, 201, JSON.stringify(measurement.body));
   matches(examples['C7-response'], measurement.body, 'C7 response');
-  console.log(`proto examples: C1, C2 -> C3, C2-spline-auto -> C3-spline-auto, C7 and both refusals as the page shows (${base})`);
+  const coupled = await call('POST', '/jobs', examples['C2-coupled']);
+  assert.equal(coupled.status, 202, JSON.stringify(coupled.body));
+  assert.equal(await finalStatus(coupled.body), 'succeeded');
+  matches(examples['C3-coupled'], (await call('GET', `/jobs/${coupled.body.id}/result`)).body,
+    'C3-coupled');
+  console.log(`proto examples: C1, C2 -> C3, C2-objective, C2-spline-auto -> C3-spline-auto, C2-coupled -> C3-coupled, C7 and both refusals as the page shows (${base})`);
 } finally {
   server.kill('SIGTERM');
   fs.rmSync(data, { recursive: true, force: true });
