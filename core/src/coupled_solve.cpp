@@ -238,6 +238,9 @@ JointSolution solve_joint(const CompensationJob& job, const MimoSystem& sys, boo
     case QpStatus::kIllConditioned:
       out.status = SolverStatus::kIllConditioned;
       break;
+    case QpStatus::kCancelled:
+      out.status = SolverStatus::kCancelled;
+      break;
   }
   if (qp.status != QpStatus::kOptimal) {
     out.message = qp.message;
