@@ -422,7 +422,7 @@ CoupledSolve solve_coupled_group(const CompensationJob& job, std::size_t g, cons
   } else {
     out.group.per_axis_fbs_message = "per-axis FBS: " + separate.message;
   }
-  const double scale = 1.0 + max_abs(D);
+  const double scale = 1.0 + D.cwiseAbs().maxCoeff();  // D: every axis' desired deviation
   for (const AxisResult& r : out.axes)
     if (!r.command.allFinite() || !r.predicted_output.allFinite() ||
         max_abs(r.command - r.desired) > 1e3 * scale) {
