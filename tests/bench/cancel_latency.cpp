@@ -37,15 +37,16 @@ struct Phase {
 /// Runs the job on a thread, asks for cancel once the progress reaches `cancel_at`, and returns
 /// {ms from the request to compensate() returning, whether it came back cancelled}.
 std::pair<double, bool> cancel_latency(const Phase& phase) {
-  std::atomic<bool> cancel{false}, reached{false};
+  std::atomic<bool> cancel{false}, reached{false}, done{false};
   quell::SolverStatus status{};
   std::thread solver([&] {
     status = quell::compensate(phase.job, [&](double f) {
                if (f >= phase.cancel_at) reached = true;
                return !cancel.load();
              }).solver.status;
+    done = true;  // also when the phase was never reached: that run counts as not cancelled
   });
-  while (!reached) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  while (!reached && !done) std::this_thread::sleep_for(std::chrono::milliseconds(1));
   const auto asked = Clock::now();
   cancel = true;
   solver.join();
