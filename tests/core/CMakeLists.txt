@@ -45,6 +45,7 @@ gtest_discover_tests(quell_core_allocation_tests DISCOVERY_TIMEOUT 30)
 add_executable(quell_toolpath_tests gcode_reader_test.cpp path_planner_test.cpp
                                     gcode_writer_test.cpp)
 target_link_libraries(quell_toolpath_tests PRIVATE quell::core GTest::gtest_main quell_warnings)
+target_include_directories(quell_toolpath_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)
 target_compile_definitions(quell_toolpath_tests PRIVATE QUELL_TEST_DATA_DIR="${QUELL_TEST_DATA_DIR}")
 gtest_discover_tests(quell_toolpath_tests DISCOVERY_TIMEOUT 30)
 

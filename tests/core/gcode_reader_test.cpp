@@ -1,24 +1,18 @@
 // The G-code reader: words, modes, exact arc and helix geometry, refusals with line and word.
 #include <cmath>
-#include <fstream>
 #include <numbers>
-#include <sstream>
 
 #include <gtest/gtest.h>
 
 #include "quell/toolpath.hpp"
+#include "slicer_data.hpp"
 
 namespace quell {
 namespace {
 
 constexpr double kPi = std::numbers::pi;
 
-std::string slicer_file() {
-  std::ifstream in(std::string(QUELL_TEST_DATA_DIR) + "/slicer/disc.gcode");
-  std::stringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
+using testing::slicer_file;
 
 /// The error a program gets; fails the test when it is accepted.
 GcodeError refusal(const std::string& program, const GcodeReadOptions& options = {}) {

@@ -7,6 +7,7 @@
 
 #include "quell/gcode_writer.hpp"
 #include "quell/toolpath.hpp"
+#include "support/toolpath_timing.hpp"
 
 namespace quell {
 namespace {
@@ -17,14 +18,7 @@ constexpr double kTs = 0.001;
 std::vector<double> end_times(const Toolpath& path) {
   std::vector<double> t{0};
   for (std::size_t i = 1; i < path.moves.size(); ++i) {
-    const ToolpathMove& m = path.moves[i];
-    double dt = m.dwell_s;
-    if (m.kind == MoveKind::kLinear) {
-      const double xyz =
-          std::hypot(m.end[0] - m.start[0], m.end[1] - m.start[1], m.end[2] - m.start[2]);
-      dt = (xyz > 0 ? xyz : std::abs(m.end[3] - m.start[3])) / m.feed_mm_s;
-    }
-    t.push_back(t.back() + dt);
+    t.push_back(t.back() + testing::move_duration(path.moves[i]));
   }
   return t;
 }

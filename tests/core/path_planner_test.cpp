@@ -1,26 +1,20 @@
 // The path planner: per-axis limits at every sample, corner speed by junction deviation,
 // tangent junctions without a stop, exact arcs and helices, E in step, tiny segments.
 #include <cmath>
-#include <fstream>
 #include <numbers>
-#include <sstream>
 
 #include <gtest/gtest.h>
 
 #include "quell/path_planner.hpp"
 #include "quell/toolpath.hpp"
+#include "slicer_data.hpp"
 
 namespace quell {
 namespace {
 
 constexpr double kPi = std::numbers::pi;
 
-std::string slicer_file() {
-  std::ifstream in(std::string(QUELL_TEST_DATA_DIR) + "/slicer/disc.gcode");
-  std::stringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
+using testing::slicer_file;
 
 /// A printer-like machine: x, y 200 mm/s, 3000 mm/s^2, 1e5 mm/s^3; z slower; e.
 MachineKinematics printer(double ts = 0.001) {

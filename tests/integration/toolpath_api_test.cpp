@@ -8,6 +8,7 @@
 #include "json_schema.hpp"
 #include "quell/toolpath.hpp"
 #include "server_process.hpp"
+#include "toolpath_timing.hpp"
 
 namespace quell::testing {
 namespace {
@@ -49,15 +50,8 @@ Timeline timeline(const Toolpath& path) {
   line.t.push_back(0);
   line.points.push_back(path.moves.front().end);  // the G0 to the first sample
   for (std::size_t i = 1; i < path.moves.size(); ++i) {
-    const ToolpathMove& m = path.moves[i];
-    double dt = m.dwell_s;
-    if (m.kind == MoveKind::kLinear) {
-      const double xyz =
-          std::hypot(m.end[0] - m.start[0], m.end[1] - m.start[1], m.end[2] - m.start[2]);
-      dt = (xyz > 0 ? xyz : std::abs(m.end[3] - m.start[3])) / m.feed_mm_s;
-    }
-    line.t.push_back(line.t.back() + dt);
-    line.points.push_back(m.end);
+    line.t.push_back(line.t.back() + testing::move_duration(path.moves[i]));
+    line.points.push_back(path.moves[i].end);
   }
   return line;
 }
