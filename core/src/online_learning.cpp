@@ -97,6 +97,13 @@ void OnlineModelLearner::trim() {
     command_.erase(command_.begin(), command_.begin() + drop);
     command_base_ += drop;
   }
+  // Measurements lagging the command by more than a window lose their command to the backlog
+  // bound: they go too, or a fit would pair them with memory before the command kept.
+  const long stale = std::min(command_base_ - measured_base_, static_cast<long>(measured_.size()));
+  if (stale > 0) {
+    measured_.erase(measured_.begin(), measured_.begin() + stale);
+    measured_base_ += stale;
+  }
 }
 
 bool OnlineModelLearner::fit_due() const {

@@ -272,3 +272,40 @@ TEST(OnlineLearner, MemoryStaysBounded) {
 
 }  // namespace
 }  // namespace quell
+
+namespace quell {
+namespace {
+
+// Measurements that lag the command by more than a window (a loaded service, a slow
+// network): the window a fit gets must still pair each measured sample with its own command
+// (it read memory before the command kept, found by this test). The command kept is two
+// windows (60000 samples) plus up to one compaction step (10000), so these lags still leave
+// windows above the first fit's 20000 samples.
+TEST(OnlineLearner, AFitPairsEachMeasuredSampleWithItsOwnCommandWhenMeasurementsLag) {
+  for (const long lag : {36000L, 45000L}) {
+    SCOPED_TRACE("lag " + std::to_string(lag));
+    OnlineModelLearner learner(testing::seed_x(), {.sample_time_s = kTs});
+    std::vector<double> chunk(1000);
+    int fits = 0;
+    for (long k = 0; k < 120; ++k) {
+      for (long i = 0; i < 1000; ++i) chunk[static_cast<std::size_t>(i)] = double(k * 1000 + i);
+      learner.add_command(chunk);
+      const long first = k * 1000 - lag;
+      if (first < 0) continue;
+      for (long i = 0; i < 1000; ++i) chunk[static_cast<std::size_t>(i)] = double(first + i);
+      learner.add_measurement(first, chunk);
+      if (!learner.fit_due()) continue;
+      const FitRequest r = learner.next_fit();
+      ++fits;
+      ASSERT_EQ(r.command.size(), r.measured.size());
+      for (long i = 0; i < r.command.size(); ++i)
+        ASSERT_EQ(r.command(i), double(r.first_sample + i)) << "window sample " << i;
+      ASSERT_EQ(r.measured(0), double(r.first_sample));
+      learner.abandon_fit();
+    }
+    EXPECT_GT(fits, 0);
+  }
+}
+
+}  // namespace
+}  // namespace quell
