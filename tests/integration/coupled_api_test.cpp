@@ -76,6 +76,44 @@ TEST_F(CoupledApiTest, JointSolveMatchesTheReferenceAndBeatsPerAxisFbs) {
               1e-6 * ref["cross_coupling"]["y_from_x"]["peak"].get<double>());
 }
 
+// GET /plot/coupling (what the dashboard's coupled panel draws): one line per cross-coupling
+// term, undecimated equal to the C3 series, decimated with the peaks kept, and as SVG.
+TEST_F(CoupledApiTest, CouplingPlotIsTheResultsCrossCouplingSeries) {
+  ServerProcess server(dir_.path() / "data");
+  ASSERT_TRUE(server.started()) << server.banner();
+  const auto accepted = server.post("/api/v1/jobs", hframe_job().dump());
+  ASSERT_EQ(accepted.status, 202) << accepted.body;
+  const std::string id = json::parse(accepted.body).at("id");
+  ASSERT_EQ(server.wait_for_job(id).value("status", ""), "succeeded");
+  const json cross = json::parse(
+      server.get("/api/v1/jobs/" + id + "/result").body)["coupled"][0]["cross_coupling"];
+  const std::string base = "/api/v1/jobs/" + id + "/plot/coupling";
+  const json full = json::parse(server.get(base + "?max_points=100000").body);
+  EXPECT_EQ(full["decimated"], false);
+  ASSERT_EQ(full["axes"].size(), cross.size());
+  for (std::size_t k = 0; k < cross.size(); ++k) {
+    const json& line = full["axes"][k];
+    EXPECT_EQ(line["output"], cross[k]["output"]);
+    EXPECT_EQ(line["input"], cross[k]["input"]);
+    EXPECT_EQ(line["name"], cross[k]["output"].get<std::string>() + " from " +
+                                cross[k]["input"].get<std::string>());
+    EXPECT_EQ(line["values"], cross[k]["series"]);
+  }
+  const json small = json::parse(server.get(base + "?max_points=40").body);
+  EXPECT_EQ(small["t"].size(), 40u);
+  for (std::size_t k = 0; k < cross.size(); ++k) {
+    const auto values = small["axes"][k]["values"].get<std::vector<double>>();
+    const auto series = cross[k]["series"].get<std::vector<double>>();
+    EXPECT_EQ(*std::max_element(values.begin(), values.end()),
+              *std::max_element(series.begin(), series.end()));
+    EXPECT_EQ(*std::min_element(values.begin(), values.end()),
+              *std::min_element(series.begin(), series.end()));
+  }
+  const auto svg = server.get(base + ".svg");
+  EXPECT_EQ(svg.status, 200);
+  EXPECT_THAT(svg.body, HasSubstr("y from x"));
+}
+
 TEST_F(CoupledApiTest, RefusalsNameTheField) {
   ServerProcess server(dir_.path() / "data");
   ASSERT_TRUE(server.started()) << server.banner();

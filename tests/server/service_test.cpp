@@ -46,6 +46,56 @@ TEST(Decimation, KeepsEveryBucketsExtremesInOrder) {
   EXPECT_TRUE(plot.decimated);
 }
 
+// A two-axis C3 result: every axis series of length `samples`, optionally one coupled group.
+nlohmann::json two_axis_result(std::size_t samples, bool coupled) {
+  const std::vector<double> flat(samples, 1.0);
+  nlohmann::json result = {{"sample_time_s", 0.01}, {"axes", nlohmann::json::array()}};
+  for (const char* name : {"x", "y"})
+    result["axes"].push_back({{"name", name},
+                              {"desired", flat},
+                              {"command", flat},
+                              {"predicted_output", flat},
+                              {"uncompensated_output", flat}});
+  if (!coupled) return result;
+  std::vector<double> y_from_x(samples, 0.0);
+  std::vector<double> x_from_y(samples, 0.0);
+  y_from_x[samples / 3] = 4.0;  // a peak that decimation must keep
+  x_from_y[samples / 2] = -2.0;
+  result["coupled"] = {{{"axes", {"x", "y"}},
+                        {"cross_coupling",
+                         {{{"output", "x"}, {"input", "y"}, {"series", x_from_y}},
+                          {{"output", "y"}, {"input", "x"}, {"series", y_from_x}}}}}};
+  return result;
+}
+
+TEST(Plot, CouplingHasOneLinePerTermAndKeepsItsPeaks) {
+  const auto plot = make_plot(series_from_result(two_axis_result(1000, true)), "coupling", 20);
+  ASSERT_TRUE(plot.has_value());
+  ASSERT_EQ(plot->lines.size(), 2u);
+  EXPECT_EQ(plot->lines[0].name, "x from y");
+  EXPECT_EQ(plot->lines[1].output, "y");
+  EXPECT_EQ(plot->lines[1].input, "x");
+  EXPECT_EQ(plot->x.size(), 20u);
+  EXPECT_EQ(plot->source_points, 1000u);
+  const auto& x_from_y = plot->lines[0].values;
+  const auto& y_from_x = plot->lines[1].values;
+  EXPECT_EQ(*std::min_element(x_from_y.begin(), x_from_y.end()), -2.0);
+  EXPECT_EQ(*std::max_element(y_from_x.begin(), y_from_x.end()), 4.0);
+  const nlohmann::json body = plot_to_json(*plot);
+  EXPECT_EQ(body["axes"][1]["output"], "y");
+  EXPECT_EQ(body["axes"][1]["input"], "x");
+  EXPECT_FALSE(body["axes"][1].contains("uncompensated"));
+  // Other series name no output/input.
+  const auto error = make_plot(series_from_result(two_axis_result(10, true)), "error", 100);
+  EXPECT_FALSE(plot_to_json(*error)["axes"][0].contains("output"));
+}
+
+TEST(Plot, CouplingOfAJobWithoutCoupledGroupsDoesNotApply) {
+  const ResultSeries plain = series_from_result(two_axis_result(10, false));
+  EXPECT_THAT([&] { make_plot(plain, "coupling", 100); },
+              ::testing::ThrowsMessage<std::invalid_argument>(::testing::HasSubstr("C2 coupled")));
+}
+
 TEST(StaticFiles, RefusesDotSegmentsAndUnknownRootShowsPlaceholder) {
   const fs::path root = fs::path(::testing::TempDir()) / "quell_static_test";
   fs::create_directories(root);

@@ -95,13 +95,18 @@ ResultSeries series_from_result(const json& result) {
                            .predicted = numbers(axis, "predicted_output"),
                            .uncompensated = numbers(axis, "uncompensated_output")});
   }
+  for (const json& group : result.value("coupled", json::array()))
+    for (const json& term : group.value("cross_coupling", json::array()))
+      series.coupling.push_back({.output = term.at("output").get<std::string>(),
+                                 .input = term.at("input").get<std::string>(),
+                                 .values = numbers(term, "series")});
   return series;
 }
 
 const std::vector<std::string_view>& plot_series_names() {
-  static const std::vector<std::string_view> names{"desired",       "command",      "predicted",
-                                                   "uncompensated", "error",        "contour",
-                                                   "velocity",      "acceleration", "spectrum"};
+  static const std::vector<std::string_view> names{
+      "desired", "command",  "predicted",    "uncompensated", "error",
+      "contour", "velocity", "acceleration", "spectrum",      "coupling"};
   return names;
 }
 
@@ -122,6 +127,15 @@ std::optional<PlotData> make_plot(const ResultSeries& result, std::string_view s
     if (result.axes.size() < 2) throw std::invalid_argument("contour needs a job with 2+ axes");
     plot.y_label = "contour error (position units)";
     plot.lines.push_back({"contour", contour(result, true), contour(result, false)});
+  } else if (series == "coupling") {
+    if (result.coupling.empty())
+      throw std::invalid_argument("coupling needs a job with a coupled group (C2 coupled)");
+    plot.y_label = "cross-coupling G_ij N p_j (position units)";
+    for (const CouplingSeries& term : result.coupling)
+      plot.lines.push_back({.name = term.output + " from " + term.input,
+                            .values = term.values,
+                            .output = term.output,
+                            .input = term.input});
   } else if (series == "spectrum") {
     plot.x_name = "frequency_hz";
     plot.y_label = "output acceleration amplitude (units/s^2)";
@@ -217,6 +231,8 @@ json plot_to_json(const PlotData& plot) {
   for (const PlotLine& line : plot.lines) {
     json object = {{"name", line.name}, {"values", line.values}};
     if (!line.uncompensated.empty()) object["uncompensated"] = line.uncompensated;
+    if (!line.output.empty()) object["output"] = line.output;
+    if (!line.input.empty()) object["input"] = line.input;
     axes.push_back(std::move(object));
   }
   return {{"series", plot.series},   {plot.x_name, plot.x},

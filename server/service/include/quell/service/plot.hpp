@@ -21,9 +21,18 @@ struct AxisSeries {
   std::vector<double> uncompensated;  ///< plant response to the desired itself
 };
 
+/// A cross-coupling term of a coupled group (C3 coupled[].cross_coupling[]): output `output`'s
+/// response to the compensated command of input `input`, G_ij N p_j.
+struct CouplingSeries {
+  std::string output;
+  std::string input;
+  std::vector<double> values;  ///< one per sample, position units
+};
+
 struct ResultSeries {
   double sample_time_s = 0;
   std::vector<AxisSeries> axes;
+  std::vector<CouplingSeries> coupling;  ///< every group's terms, in the result's order
 };
 
 /// Throws std::runtime_error when the result lacks a series (a result stored without them).
@@ -35,6 +44,8 @@ struct PlotLine {
   std::string name;
   std::vector<double> values;
   std::vector<double> uncompensated;
+  std::string output;  ///< coupling only: the output axis i of G_ij N p_j
+  std::string input;   ///< coupling only: the input axis j
 };
 
 struct PlotData {
@@ -52,12 +63,14 @@ const std::vector<std::string_view>& plot_series_names();
 
 /// Builds `series` from the result and decimates it to at most `max_points` x values (>= 2).
 /// Returns nullopt for an unknown series name; throws std::invalid_argument when the series
-/// does not apply (contour of a one-axis job).
+/// does not apply (contour of a one-axis job, coupling of a job without coupled groups).
 ///
 /// Series: desired, command, predicted, uncompensated (positions); error (desired - output,
 /// compensated and uncompensated); contour (distance of the output to the desired path, 2+
 /// axes); velocity, acceleration (of the command, the uncompensated command being the desired
-/// itself); spectrum (amplitude spectrum of the output's acceleration, before and after).
+/// itself); spectrum (amplitude spectrum of the output's acceleration, before and after);
+/// coupling (each coupled group's cross-coupling terms G_ij N p_j, i != j, one line each,
+/// named "<output> from <input>").
 std::optional<PlotData> make_plot(const ResultSeries& result, std::string_view series,
                                   std::size_t max_points);
 
@@ -67,7 +80,8 @@ std::optional<PlotData> make_plot(const ResultSeries& result, std::string_view s
 /// max_points.
 void decimate_min_max(PlotData& plot, std::size_t max_points);
 
-/// {"series", "<x_name>": [...], "axes": [{"name", "values", "uncompensated"?}], ...}.
+/// {"series", "<x_name>": [...], "axes": [{"name", "values", "uncompensated"?, "output"?,
+/// "input"?}], ...}.
 nlohmann::json plot_to_json(const PlotData& plot);
 
 /// A self-contained SVG line chart (axes, ticks, labels, legend) of the plot.
