@@ -188,9 +188,11 @@ components:
             type: object
             required: [name, values]
             properties:
-              name: {type: string, description: 'axis name, or "contour"'}
+              name: {type: string, description: 'axis name, "contour", or "<output> from <input>" (coupling)'}
               values: {type: array, items: {type: number}, description: compensated}
               uncompensated: {type: array, items: {type: number}, description: 'the same quantity without compensation (error, contour, velocity, acceleration, spectrum)'}
+              output: {type: string, description: 'coupling only: the output axis i of G_ij N p_j'}
+              input: {type: string, description: 'coupling only: the input axis j (the driving axis)'}
         points: {type: integer}
         source_points: {type: integer}
         decimated: {type: boolean}
@@ -481,10 +483,13 @@ paths:
           output, with the uncompensated error beside it); contour (distance of the output to the
           desired path, 2+ axes); velocity, acceleration (of the command; uncompensated = of the
           desired); spectrum (single-sided amplitude spectrum 2|X|/N of the output acceleration,
-          before and after, x = frequency_hz). Append ".svg" for a rendered picture.
+          before and after, x = frequency_hz); coupling (each coupled group's cross-coupling
+          terms G_ij N p_j, C3 coupled[].cross_coupling[].series, one line per ordered pair
+          named "<output> from <input>" with output and input; 400 not_applicable for a job
+          without coupled groups). Append ".svg" for a rendered picture.
         schema:
           type: string
-          pattern: '^(desired|command|predicted|uncompensated|error|contour|velocity|acceleration|spectrum)(\.svg)?$'
+          pattern: '^(desired|command|predicted|uncompensated|error|contour|velocity|acceleration|spectrum|coupling)(\.svg)?$'
     get:
       summary: Decimated plot data (or SVG)
       parameters:

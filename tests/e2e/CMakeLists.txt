@@ -39,3 +39,6 @@ quell_browser_test(learning learning.test.mjs 180)
 quell_browser_test(toolpath toolpath.test.mjs 150)
 # Issue 18, access: the dashboard when reads need a token.
 quell_browser_test(access access.test.mjs 120)
+# Issue 21, coupled axes: the H-frame example through the New job form, the coupled panel
+# (joint against per-axis FBS, the cross-coupling matrix) against the C3 result.
+quell_browser_test(coupled coupled.test.mjs 120)

@@ -139,7 +139,8 @@ function navigationPlugin({ log = false } = {}) {
   };
 }
 
-// Dashed horizontal lines, e.g. ±velocity limit, drawn over the plot with their label.
+// Dashed horizontal lines, e.g. ±velocity limit, drawn over the plot with their label (in the
+// limit colour unless a line gives its own `color`).
 function limitLinesPlugin(limits) {
   return {
     hooks: {
@@ -151,12 +152,12 @@ function limitLinesPlugin(limits) {
         ctx.beginPath();
         ctx.rect(left, top, width, height);
         ctx.clip();
-        ctx.strokeStyle = COLORS.limit;
-        ctx.fillStyle = COLORS.limit;
         ctx.lineWidth = 1.5 * devicePixelRatio;
         ctx.setLineDash([6 * devicePixelRatio, 4 * devicePixelRatio]);
         ctx.font = `${11 * devicePixelRatio}px system-ui, sans-serif`;
         for (const limit of limits) {
+          ctx.strokeStyle = limit.color || COLORS.limit;
+          ctx.fillStyle = limit.color || COLORS.limit;
           const y = Math.round(u.valToPos(limit.value, 'y', true));
           ctx.beginPath();
           ctx.moveTo(left, y);
@@ -193,7 +194,7 @@ function observeWidth(container, u, height) {
  * A line plot. `x` is the shared abscissa, `series` = [{label, values, color, dash, width,
  * markers, markerSize, line, spanGaps}] (markers: a dot per value; line: false for no line;
  * spanGaps: join across null values, for a series sampled on part of a merged x).
- * Options: xLabel, yLabel, height, group (PlotGroup), limits [{value, label}], log (log x),
+ * Options: xLabel, yLabel, height, group (PlotGroup), limits [{value, label, color}], log (log x),
  * logY (log y), yRange [min, max] fixed, xRange [min, max] fixed, integerX (ticks only at
  * whole numbers, e.g. iterations).
  */

@@ -7,6 +7,8 @@ import { PlotGroup, linePlot, xyPlot, COLORS } from '../plots.js';
 import { measurementsSection } from './measurements.js';
 import { learningStepPanel } from './learnstep.js';
 import { toolpathSection } from './toolpath.js';
+import { plotCard } from './plotcard.js';
+import { coupledSection } from './coupled.js';
 
 const MAX_POINTS = 2000;
 const PLOT_SERIES = ['desired', 'command', 'predicted', 'uncompensated', 'error', 'contour', 'velocity', 'acceleration', 'spectrum'];
@@ -151,6 +153,11 @@ async function renderResult(content, job, id, isStopped) {
     return [];
   }
   const plot = Object.fromEntries(PLOT_SERIES.map((s, i) => [s, lines(answers[i])]));
+  // Only a job with coupled groups has the coupling series (any other answers 400).
+  if (result.coupled && result.coupled.length) {
+    plot.coupling = lines(await fetchOrNull(`${base}/plot/coupling?max_points=${MAX_POINTS}`));
+    if (isStopped()) return [];
+  }
   const axes = result.axes || [];
   const limits = limitsOf(job);
   const timeGroup = new PlotGroup('time');
@@ -159,6 +166,8 @@ async function renderResult(content, job, id, isStopped) {
   const missing = (what) => h('div', { class: 'plot-empty' }, `The service sent no ${what} series for this job.`);
 
   content.replaceChildren(metricsTable(result, limits));
+  const coupled = coupledSection(result, plot, id, timeGroup);
+  if (coupled) content.append(coupled);
   const baselines = baselinesPanel(result);
   if (baselines) content.append(baselines);
   const learning = learningStepPanel(result);
@@ -273,17 +282,6 @@ function jerkSeries(axes, dt) {
     out.axes.push({ name: a.name, values: d.ys[0], uncompensated: before ? d.ys[1] : undefined });
   }
   return out;
-}
-
-function plotCard(title, id, svgSeries, draw, key) {
-  const body = h('div', { class: 'plot-body' });
-  const links = svgSeries.map((s) => h('a', { href: `${API}/jobs/${encodeURIComponent(id)}/plot/${s}.svg`, download: `quell-${shortId(id)}-${s}.svg`, title: `SVG of the ${s} series` }, `SVG ${s}`));
-  const el = h('section', { class: 'plot-card', 'data-plot': key || title },
-    h('div', { class: 'plot-head' }, h('h3', {}, title), h('div', { class: 'tools' }, ...links)), body);
-  requestAnimationFrame(() => {
-    try { draw(body); } catch (error) { body.replaceChildren(h('div', { class: 'plot-empty' }, `Cannot draw: ${error.message}`)); }
-  });
-  return el;
 }
 
 // The path in the plane of two axes, each output drawn as desired + k·(output − desired).

@@ -3,7 +3,7 @@
 import { api, listOf } from '../api.js';
 import { h, errorBox, num } from '../format.js';
 import { parseTrajectory, TrajectoryError } from '../trajectory.js';
-import { butterflyCsv, SEED_PLANTS } from '../examples.js';
+import { butterflyCsv, hframeJob, SEED_PLANTS } from '../examples.js';
 import { linePlot, COLORS } from '../plots.js';
 import { HANDOVER_KEY } from './newtoolpath.js';
 
@@ -49,6 +49,8 @@ export async function render(root, params, context) {
   const trajInfo = h('div', { class: 'preview-stats', id: 'trajectory-info' }, 'CSV: a time column (t) and one column per axis, in mm and s. Or a C2 job JSON.');
   const preview = h('div', { class: 'plot-body', style: { minHeight: '0' } });
   fields.set('trajectory', { input: trajText, error: trajError });
+  // A coupled group's plant comes with the C2 JSON: its errors belong to the trajectory box.
+  fields.set('coupled', { input: trajText, error: trajError });
   const plantRows = h('div', { id: 'plant-rows' });
   let previewPlot = null;
 
@@ -97,7 +99,14 @@ export async function render(root, params, context) {
     }
   };
 
-  // One plant chooser per axis.
+  // Claim 11: the H-frame gantry of tests/data/coupled, X and Y in one coupled group.
+  const coupledExample = () => {
+    trajText.value = JSON.stringify(hframeJob());
+    parse();
+  };
+  const groupOf = (name) => ((trajectory && trajectory.job && trajectory.job.coupled) || []).find((g) => Array.isArray(g.axes) && g.axes.includes(name));
+
+  // One plant chooser per axis (none for an axis of a coupled group: the group has the plant).
   function refreshAxes() {
     if (previewPlot) { previewPlot.destroy(); previewPlot = null; }
     preview.replaceChildren();
@@ -120,6 +129,8 @@ export async function render(root, params, context) {
   }
 
   function plantRow(axis, i) {
+    const group = groupOf(axis.name);
+    if (group) return coupledRow(axis, i, group);
     const select = h('select', { id: `plant-select-${i}`, 'aria-label': `Plant for axis ${axis.name}`, 'data-field': `axes[${i}].plant` });
     const options = [h('option', { value: '' }, '— choose a plant —')];
     if (axis.plant) options.push(h('option', { value: 'inline' }, `from the job: ${axis.plant.name || axis.plant.model?.type || 'inline'}`));
@@ -158,6 +169,18 @@ export async function render(root, params, context) {
       }
       return {};
     };
+    return row;
+  }
+
+  function coupledRow(axis, i, group) {
+    const model = (group.plant && group.plant.model) || {};
+    const row = h('div', { class: 'axis-row', 'data-axis': axis.name, 'data-coupled': group.axes.join(',') },
+      h('div', {}, h('strong', { class: 'mono' }, axis.name), h('div', { class: 'sub' }, `axis ${i + 1}`)),
+      h('div', { class: 'sub' }, 'coupled with ', h('strong', { class: 'mono' }, group.axes.filter((n) => n !== axis.name).join(', ')),
+        `: one MIMO plant from the job, ${(group.plant && group.plant.name) || 'unnamed'} (${model.type || '?'})`),
+      h('div', { class: 'sub' }, `${axis.desired.length} samples, range ${num(Math.min(...axis.desired))} … ${num(Math.max(...axis.desired))} mm`));
+    row.hasPlant = () => true;
+    row.plantFor = () => ({});
     return row;
   }
 
@@ -229,6 +252,7 @@ export async function render(root, params, context) {
     for (const kind of ['command', 'output']) for (const q of LIMIT_FIELDS) job.limits[kind][q] = value(`limits.${kind}.${q}`);
     const compare = compareBoxes.filter((box) => box.checked).map((box) => box.value);
     if (compare.length) job.compare = compare;
+    if (trajectory.job && Array.isArray(trajectory.job.coupled)) job.coupled = trajectory.job.coupled;
     return job;
   }
 
@@ -306,7 +330,8 @@ export async function render(root, params, context) {
         h('fieldset', {}, h('legend', {}, '1 · Trajectory'),
           h('div', { class: 'toolbar', style: { marginBottom: '6px' } }, trajFile,
             h('span', { class: 'sub' }, 'or paste below'), h('span', { style: { flex: 1 } }),
-            h('button', { type: 'button', class: 'small', onclick: example, id: 'load-example' }, 'Load example: seed butterfly')),
+            h('button', { type: 'button', class: 'small', onclick: example, id: 'load-example' }, 'Load example: seed butterfly'),
+            h('button', { type: 'button', class: 'small', onclick: coupledExample, id: 'load-example-coupled', title: 'An H-frame gantry whose racking mode couples X and Y (tests/data/coupled)' }, 'Load example: coupled H-frame')),
           h('div', { class: 'sub', style: { marginBottom: '6px' } }, 'A toolpath (G-code from CAM or a slicer)? ', h('a', { href: '#/new/toolpath', id: 'toolpath-link' }, 'New toolpath job'), ' — a .gcode file chosen here goes there.'),
           trajText, trajError, trajInfo, preview),
         h('fieldset', {}, h('legend', {}, '2 · Plant per axis'), plantRows,
