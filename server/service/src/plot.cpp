@@ -126,7 +126,9 @@ std::optional<PlotData> make_plot(const ResultSeries& result, std::string_view s
   if (series == "contour") {
     if (result.axes.size() < 2) throw std::invalid_argument("contour needs a job with 2+ axes");
     plot.y_label = "contour error (position units)";
-    plot.lines.push_back({"contour", contour(result, true), contour(result, false)});
+    plot.lines.push_back({.name = "contour",
+                          .values = contour(result, true),
+                          .uncompensated = contour(result, false)});
   } else if (series == "coupling") {
     if (result.coupling.empty())
       throw std::invalid_argument("coupling needs a job with a coupled group (C2 coupled)");
@@ -145,8 +147,10 @@ std::optional<PlotData> make_plot(const ResultSeries& result, std::string_view s
       plot.x.push_back(static_cast<double>(k) * df);
     }
     for (const AxisSeries& axis : result.axes) {
-      plot.lines.push_back({axis.name, amplitude_spectrum(derivative(axis.predicted, ts, 2)),
-                            amplitude_spectrum(derivative(axis.uncompensated, ts, 2))});
+      plot.lines.push_back(
+          {.name = axis.name,
+           .values = amplitude_spectrum(derivative(axis.predicted, ts, 2)),
+           .uncompensated = amplitude_spectrum(derivative(axis.uncompensated, ts, 2))});
     }
   } else {
     for (const AxisSeries& axis : result.axes) {
