@@ -53,6 +53,7 @@ test('the coupled example is the H-frame job of tests/data/coupled, submitted fr
     assert.match(await row.innerText(), /hframe-xy \(mimo_state_space\)/);
   }
   assert.equal(await H.page.locator('#f-spline-control-points').inputValue(), '101');
+  await H.shot('coupled-new.png');
   const posted = H.page.waitForRequest((r) => r.method() === 'POST' && r.url().endsWith('/api/v1/jobs'));
   await H.page.locator('#submit-job').click();
   const body = JSON.parse((await posted).postData());
@@ -61,6 +62,7 @@ test('the coupled example is the H-frame job of tests/data/coupled, submitted fr
   assert.deepEqual(body.coupled, ref.coupled);
   assert.deepEqual(body.axes.map((a) => a.desired), ref.axes.map((a) => a.desired));
   assert.deepEqual(body.spline, ref.spline);
+  assert.ok(body.axes.every((a) => !('plant' in a) && !('plant_id' in a)), 'a grouped axis sends no plant of its own');
   await H.page.waitForURL(/#\/jobs\/[0-9a-f]+$/);
   jobId = decodeURIComponent(H.page.url().split('#/jobs/')[1]);
   assert.equal((await waitForJob(H.api, jobId)).status, 'succeeded');
