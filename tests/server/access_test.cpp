@@ -1,6 +1,9 @@
 // Tenants, tokens and scopes (access.hpp), and what each tenant sees through Service::handle,
 // without sockets. The HTTP side (refusal before the body) is in tests/integration.
 #include <fstream>
+#include <string>
+
+#include <unistd.h>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -80,7 +83,11 @@ class Tenants : public ::testing::Test {
  protected:
   void SetUp() override {
     set_logging_enabled(false);
-    dir_ = fs::path(::testing::TempDir()) / "quell_access_test";
+    // One folder per test and process: ctest -j runs this fixture's tests at the same time.
+    dir_ = fs::path(::testing::TempDir()) /
+           ("quell_access_test_" +
+            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) + "_" +
+            std::to_string(::getpid()));
     fs::remove_all(dir_);
   }
   void TearDown() override { fs::remove_all(dir_); }
