@@ -18,7 +18,8 @@ info:
     spline.control_points); header_too_large (431); unsupported_media_type (415);
     queue_full, shutting_down, too_many_connections (503, with Retry-After); result_damaged (500: a stored result
     failed its checksum; not served, run again on the next start); storage_error (507: the data directory
-    took no write, disk full or not writable; nothing was stored); internal (500, details only
+    took no write, disk full or not writable; nothing was stored); store_unavailable (503, with
+    Retry-After: the PostgreSQL store cannot be reached; nothing was stored); internal (500, details only
     in the service's log).
     too_many_samples names `axes[i].desired` when the desired series alone exceeds
     `--max-samples`, and `settle_s` when the settle hold makes the axis exceed it.

@@ -15,6 +15,9 @@
 namespace quell::service {
 namespace {
 
+/// Seconds a client waits before retrying when the store is unreachable (a database restart).
+constexpr int kStoreRetryAfterSeconds = 2;
+
 using nlohmann::json;
 
 bool is_json_media_type(std::optional<std::string_view> content_type) {
@@ -40,8 +43,18 @@ HttpResponse method_not_allowed(const std::vector<const char*>& allowed) {
 
 /// 507 when the data directory cannot take a write (RFC 4918: the server cannot store what
 /// the request needs). Nothing was stored: every store write is atomic.
+/// 503 with Retry-After when the store could not be reached at all (a database down): the
+/// same request may succeed once it is back.
 HttpResponse storage_refusal(const store::StorageError& error, const std::string& target) {
   log_line("error", {{"event", "store_failed"}, {"target", target}, {"message", error.what()}});
+  if (error.unreachable()) {
+    HttpResponse response = error_response(
+        503, "store_unavailable", "",
+        "the service cannot reach its store right now; nothing was stored: retry later");
+    response.headers.emplace_back("Retry-After", std::to_string(kStoreRetryAfterSeconds));
+    response.route = "error";
+    return response;
+  }
   HttpResponse response = error_response(
       507, "storage_error", "",
       std::string("the service could not store this request (") + error.reason() +
@@ -61,10 +74,10 @@ struct Match {
 Service::Service(ServiceConfig config, SolveFunction solve)
     : config_(std::move(config)),
       started_(std::chrono::steady_clock::now()),
-      store_(config_.data_dir, config_.fsync),
-      plants_(store_),
-      measurements_(store_),
-      jobs_(store_, metrics_,
+      store_(store::open_store(config_.store, config_.data_dir, config_.fsync)),
+      plants_(*store_),
+      measurements_(*store_),
+      jobs_(*store_, metrics_,
             {.workers = config_.workers,
              .queue_capacity = config_.queue_capacity,
              .result_cache_entries = config_.limits.result_cache_entries,
@@ -73,7 +86,7 @@ Service::Service(ServiceConfig config, SolveFunction solve)
       static_files_(config_.web_root) {}
 
 std::vector<std::string> Service::start() {
-  store::LoadedState state = store_.load();
+  store::LoadedState state = store_->load();
   plants_.restore(state.plants, state.warnings);
   plants_.restore_versions(state.plant_versions, state.warnings);
   measurements_.restore(state.measurements, state.warnings);

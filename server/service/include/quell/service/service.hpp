@@ -66,7 +66,7 @@ class Service {
 
   const ServiceConfig config_;
   const std::chrono::steady_clock::time_point started_;
-  store::Store store_;
+  std::unique_ptr<store::Store> store_;  ///< the FileStore, or PostgresStore with --store
   ServiceMetrics metrics_;
   PlantRegistry plants_;
   MeasurementRegistry measurements_;

@@ -39,7 +39,9 @@ struct Retention {
 };
 
 struct ServiceConfig {
-  std::filesystem::path data_dir;   ///< plants, jobs, results (quell::store layout)
+  std::filesystem::path data_dir;  ///< plants, jobs, results (quell::store layout)
+  /// "": the files under data_dir; "postgresql://...": that database (store::open_store)
+  std::string store;
   std::filesystem::path web_root;   ///< dashboard files served at "/"; may not exist
   int workers = 1;                  ///< solver threads; 0 accepts jobs but runs none
   std::size_t queue_capacity = 64;  ///< queued (not yet running) jobs; 503 above

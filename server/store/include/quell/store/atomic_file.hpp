@@ -10,15 +10,20 @@
 
 namespace quell::store {
 
-/// A write to the data directory failed (disk full, read-only, removed). what() names the
-/// path, for the log; reason() does not, for clients.
+/// A write to the store failed (disk full, read-only, removed; a database unreachable). what()
+/// names the path, for the log; reason() does not, for clients.
 class StorageError : public std::system_error {
  public:
   using std::system_error::system_error;
-  std::string reason() const { return code().message(); }
+  std::string reason() const {
+    return unreachable() ? "the store is unreachable" : code().message();
+  }
   bool disk_full() const {
     return code() == std::errc::no_space_on_device || code().value() == EDQUOT;
   }
+  /// The storage could not be reached at all (a database down or refusing connections):
+  /// nothing was stored, and the same request may succeed later.
+  bool unreachable() const { return code() == std::errc::not_connected; }
 };
 
 /// Writes `content` to `path` via `path.tmp-<unique>`: write, fsync, rename, fsync the directory.

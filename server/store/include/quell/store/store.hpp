@@ -1,19 +1,14 @@
-// The service's files under --data. Layout (one JSON file per object, written atomically):
-//   plants/<id>.json         plant record: {"id", "created_at", "name"?, "model"}
-//   jobs/<id>.json           job record, written when a job is accepted (before the 202)
-//   results/<id>.json        C3 result with all series (succeeded and solver-failed jobs)
-//   results/<id>.c3.json     the same as GET /jobs/{id}/result serves it (streamed from here)
-//   results/<id>.outcome.json  small summary; its presence marks the job as finished
-//   plant_versions/<id>/<v>.json  version v >= 2 of plant <id> (version 1 is plants/<id>.json):
-//                            {"id", "version", "created_at", "created_ms", "source", "model", ...}
-//   measurements/<job_id>/<mid>.json  a C7 measurement of an executed job, with its series
+// What the service keeps durably: plants (and their versions), accepted jobs, finished
+// results with their outcomes, and measurements. Two backends implement it: FileStore (the
+// default, one JSON file per object under --data, file_store.hpp) and PostgresStore
+// (`--store postgresql://...`, postgres_store.hpp). Every put_* is durable when it returns.
 // A job record without an outcome was queued or running when the process stopped: it is
 // re-queued on start, never dropped.
 #pragma once
 
 #include <cstdint>
 #include <filesystem>
-#include <mutex>
+#include <memory>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -21,9 +16,11 @@
 
 #include <nlohmann/json.hpp>
 
+#include "quell/store/atomic_file.hpp"  // StorageError
+
 namespace quell::store {
 
-/// What Store::load found; unreadable files are reported, not fatal.
+/// What Store::load found; unreadable objects are reported, not fatal.
 struct LoadedState {
   std::vector<nlohmann::json> plants;    ///< plant records, any order
   std::vector<nlohmann::json> outcomes;  ///< outcome summaries of finished jobs
@@ -37,79 +34,80 @@ struct LoadedState {
   int damaged_results = 0;            ///< finished jobs whose result was missing or truncated
 };
 
-/// A stored file that is there but not what was written (torn, flipped, truncated).
+/// A stored object that is there but not what was written (torn, flipped, truncated).
 class DamagedFile : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
 };
 
+/// The store's contract. Failures to write or reach the storage throw StorageError (its
+/// unreachable() says the backend could not be reached at all: try again later).
 class Store {
  public:
-  /// Creates the directories when missing and removes temp files of interrupted writes.
-  /// `sync` false skips fsync (see write_file_atomically).
-  explicit Store(std::filesystem::path root, bool sync = true);
-
-  const std::filesystem::path& root() const { return root_; }
+  virtual ~Store() = default;
 
   /// Reads everything needed at start-up (outcomes, not full results).
-  LoadedState load() const;
+  virtual LoadedState load() const = 0;
 
-  void put_plant(const std::string& id, const nlohmann::json& record) const;
-  /// Removes the plant with all its versions (plants/<id>.json first, so that a crash midway
-  /// leaves no plant, only orphaned versions that load() ignores).
-  void remove_plant(const std::string& id) const;
+  virtual void put_plant(const std::string& id, const nlohmann::json& record) const = 0;
+  /// Removes the plant with all its versions (the plant first, so that a crash midway leaves
+  /// no plant, only orphaned versions that load() ignores).
+  virtual void remove_plant(const std::string& id) const = 0;
   /// Version `version` >= 2 of plant `id`, durable when this returns.
-  void put_plant_version(const std::string& id, int version, const nlohmann::json& record) const;
-  /// Only the versions >= 2 (plants/<id>.json itself is not touched).
-  void remove_plant_versions(const std::string& id) const;
+  virtual void put_plant_version(const std::string& id, int version,
+                                 const nlohmann::json& record) const = 0;
+  /// Only the versions >= 2 (the plant record itself is not touched).
+  virtual void remove_plant_versions(const std::string& id) const = 0;
 
   /// A measurement record of job `job_id`, durable when this returns.
-  void put_measurement(const std::string& job_id, const std::string& measurement_id,
-                       const nlohmann::json& record) const;
-  std::optional<nlohmann::json> load_measurement(const std::string& job_id,
-                                                 const std::string& measurement_id) const;
+  virtual void put_measurement(const std::string& job_id, const std::string& measurement_id,
+                               const nlohmann::json& record) const = 0;
+  virtual std::optional<nlohmann::json> load_measurement(
+      const std::string& job_id, const std::string& measurement_id) const = 0;
 
-  void put_job(const std::string& id, const nlohmann::json& record) const;
-  std::optional<nlohmann::json> load_job(const std::string& id) const;
+  virtual void put_job(const std::string& id, const nlohmann::json& record) const = 0;
+  virtual std::optional<nlohmann::json> load_job(const std::string& id) const = 0;
 
   /// Writes the result (if any) first, then the outcome, so an outcome never points at nothing.
   /// The stored outcome adds the result's size and checksum (result_bytes, result_checksum).
   /// Returns the checksum (empty without a result).
-  std::string put_finished(const std::string& id, const std::optional<std::string>& result_json,
-                           const nlohmann::json& outcome) const;
+  virtual std::string put_finished(const std::string& id,
+                                   const std::optional<std::string>& result_json,
+                                   const nlohmann::json& outcome) const = 0;
   /// The result text; with `expected_checksum` (the outcome's result_checksum) a result that
   /// does not match throws DamagedFile, and its outcome is removed so that the next start
   /// runs the job again.
-  std::optional<std::string> load_result(const std::string& id,
-                                         const std::string& expected_checksum = {}) const;
+  virtual std::optional<std::string> load_result(
+      const std::string& id, const std::string& expected_checksum = {}) const = 0;
 
-  /// The result as GET /jobs/{id}/result serves it (results/<id>.c3.json), written before
-  /// put_finished so that the outcome never points at nothing; returns its checksum (the
-  /// outcome keeps it as served_checksum).
-  std::string put_served_result(const std::string& id, const std::string& text) const;
-  /// The file of the stored result (`served`: the .c3.json one) to stream, once its content
-  /// matched `expected_checksum` (read in 64 KB pieces, never whole; "" skips the check);
-  /// nullopt when missing. A mismatch throws DamagedFile and removes the outcome, as
-  /// load_result does.
-  std::optional<std::filesystem::path> result_file(const std::string& id, bool served,
-                                                   const std::string& expected_checksum) const;
+  /// The result as GET /jobs/{id}/result serves it, written before put_finished so that the
+  /// outcome never points at nothing; returns its checksum (the outcome keeps it as
+  /// served_checksum).
+  virtual std::string put_served_result(const std::string& id, const std::string& text) const = 0;
+  /// A file holding the stored result (`served`: the served text) for the HTTP layer to
+  /// stream, once its content matched `expected_checksum` ("" skips the check); nullopt when
+  /// missing. A mismatch throws DamagedFile and removes the outcome, as load_result does.
+  /// A file, not a reader: the HTTP layer streams files in pieces already (never whole in
+  /// memory), so both backends share that path; PostgresStore materialises a result once
+  /// into a cache file of this process.
+  virtual std::optional<std::filesystem::path> result_file(
+      const std::string& id, bool served, const std::string& expected_checksum) const = 0;
 
-  /// Bytes of a job's record, outcome and result on disk (0 for what is missing).
-  std::uint64_t finished_bytes(const std::string& id) const;
+  /// Bytes of a job's record, outcome and result as stored (0 for what is missing).
+  virtual std::uint64_t finished_bytes(const std::string& id) const = 0;
   /// Deletes a finished job: its record first (so that a crash midway never re-runs it), then
   /// its outcome, result and measurements.
-  void remove_finished(const std::string& id) const;
+  virtual void remove_finished(const std::string& id) const = 0;
 
   /// True for ids that are safe as file names: [A-Za-z0-9_-], 1..64 characters.
   static bool is_safe_id(const std::string& id);
-
- private:
-  std::filesystem::path file(const char* folder, const std::string& id, const char* suffix) const;
-  /// root/<folder>/<owner>: the per-object folder of versions or measurements.
-  std::filesystem::path folder_of(const char* folder, const std::string& owner) const;
-
-  std::filesystem::path root_;
-  bool sync_ = true;
 };
+
+/// The store `uri` names: "" (or a path) is the FileStore under `data_dir`; "postgresql://..."
+/// (or "postgres://...") a PostgresStore, whose result cache lives under `data_dir`. `sync`
+/// false skips fsync of files (see write_file_atomically). Throws StorageError when the
+/// database cannot be reached or migrated, std::invalid_argument for an unknown scheme.
+std::unique_ptr<Store> open_store(const std::string& uri, const std::filesystem::path& data_dir,
+                                  bool sync = true);
 
 }  // namespace quell::store
