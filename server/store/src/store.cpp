@@ -4,6 +4,7 @@
 #include <stdexcept>
 
 #include "quell/store/file_store.hpp"
+#include "quell/store/postgres_store.hpp"
 
 namespace quell::store {
 
@@ -18,6 +19,9 @@ bool Store::is_safe_id(const std::string& id) {
 std::unique_ptr<Store> open_store(const std::string& uri, const std::filesystem::path& data_dir,
                                   bool sync) {
   if (uri.empty()) return std::make_unique<FileStore>(data_dir, sync);
+  if (uri.starts_with("postgresql://") || uri.starts_with("postgres://")) {
+    return std::make_unique<PostgresStore>(uri, data_dir / "result_cache");
+  }
   throw std::invalid_argument(
       "--store: expected postgresql://... (or nothing for the files under "
       "--data), got '" +

@@ -103,7 +103,7 @@ class Store {
   static bool is_safe_id(const std::string& id);
 };
 
-/// The store `uri` names: "" (or a path) is the FileStore under `data_dir`; "postgresql://..."
+/// The store `uri` names: "" is the FileStore under `data_dir`; "postgresql://..."
 /// (or "postgres://...") a PostgresStore, whose result cache lives under `data_dir`. `sync`
 /// false skips fsync of files (see write_file_atomically). Throws StorageError when the
 /// database cannot be reached or migrated, std::invalid_argument for an unknown scheme.
