@@ -106,6 +106,9 @@ Commands:
                                   a free one). The bound URL is printed on standard output.
       --data DIR                  Plants, jobs and results (default $XDG_STATE_HOME/quell or
                                   ~/.local/state/quell).
+      --store URI                 Keep plants, jobs and results in PostgreSQL instead
+                                  (postgresql://user@host:port/db; --data then holds only a
+                                  cache of results to stream).
       --workers N                 Solver threads (default: hardware threads; 0 runs no job).
       --queue-capacity N          Queued jobs before POST /jobs answers 503 (default 64).
       --tokens FILE               Tenants with tokens and scopes (read, submit, admin), JSON:
@@ -138,7 +141,7 @@ Commands:
       --dds-security DIR          DDS Security (authentication, access control, encryption)
                                   with the identity in DIR (proto/security/make_identities.sh).
       --dds-stream-timeout S      Close a stream that sent nothing for S seconds (default 10).
-      --config FILE               JSON file with the same settings (keys: listen, data, workers,
+      --config FILE               JSON file with the same settings (keys: listen, data, store, workers,
                                   queue_capacity, tokens, token_file, max_connections, tls_cert,
                                   tls_key,
                                   allow_remote_without_token,

@@ -125,6 +125,7 @@ int run_serve(std::span<const std::string> args, std::ostream& out, std::ostream
     return kExitInvalidInput;
   }
   config.data_dir = options.data_dir;
+  config.store = options.store;
   config.web_root = options.web_root;
   config.workers = options.workers;
   config.queue_capacity = options.queue_capacity;
@@ -181,6 +182,7 @@ int run_serve(std::span<const std::string> args, std::ostream& out, std::ostream
     service::log_line("info", {{"event", "listening"},
                                {"url", server.url()},
                                {"data", config.data_dir.string()},
+                               {"store", config.store.empty() ? "files" : "postgresql"},
                                {"web_root", config.web_root.string()},
                                {"workers", config.workers},
                                {"queue_capacity", config.queue_capacity},

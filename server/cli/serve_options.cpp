@@ -78,6 +78,13 @@ const std::map<std::string, Setter>& setters() {
       {"listen",
        [](ServeOptions& o, const std::string&, const std::string& v) { parse_listen(v, o); }},
       {"data", [](ServeOptions& o, const std::string&, const std::string& v) { o.data_dir = v; }},
+      {"store",
+       [](ServeOptions& o, const std::string& n, const std::string& v) {
+         if (!v.empty() && !v.starts_with("postgresql://") && !v.starts_with("postgres://")) {
+           throw UsageError(n + " needs a postgresql://... URI");
+         }
+         o.store = v;
+       }},
       {"workers",
        [](ServeOptions& o, const std::string& n, const std::string& v) {
          o.workers = static_cast<int>(parse_integer(n, v, 0, 1024));

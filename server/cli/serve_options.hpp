@@ -14,7 +14,9 @@ struct ServeOptions {
   std::string host = "127.0.0.1";  ///< --listen host part
   std::uint16_t port = 8080;       ///< --listen port part; 0 picks a free port
   std::filesystem::path data_dir;  ///< --data; default from the environment
-  int workers = 1;                 ///< --workers; default: hardware threads
+  /// --store: "" keeps everything in files under --data; "postgresql://..." in that database
+  std::string store;
+  int workers = 1;  ///< --workers; default: hardware threads
   std::size_t queue_capacity = 64;
   std::optional<std::filesystem::path> token_file;  ///< one admin tenant (access.hpp)
   std::optional<std::filesystem::path> tokens;      ///< --tokens: the tenants file
