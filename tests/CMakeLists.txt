@@ -19,6 +19,10 @@ endif()
 if(QUELL_BUILD_SERVER AND TARGET quell)
   add_subdirectory(integration)
 endif()
+# The store's contract against both backends, and quell serve --store postgresql://.
+if(QUELL_BUILD_SERVER AND TARGET quell)
+  add_subdirectory(store)
+endif()
 # quell serve --dds-domain over a real loopback-only DDS domain (contract C6).
 if(QUELL_BUILD_SERVER AND TARGET quell-controller)
   add_subdirectory(dds)

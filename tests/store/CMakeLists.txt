@@ -1,0 +1,12 @@
+# One store test suite, two backends (the files under --data and PostgreSQL), plus quell serve
+# with --store postgresql://. Each test process starts its own PostgreSQL cluster on a free
+# loopback port in its own temp directory (tests/support/postgres_cluster.hpp), so the tests
+# run in parallel without a lock.
+add_executable(quell_store_tests
+  store_contract_test.cpp
+  postgres_store_test.cpp
+  postgres_serve_test.cpp)
+target_link_libraries(quell_store_tests PRIVATE quell::store quell_test_postgres quell_test_server
+  GTest::gmock GTest::gtest_main quell_warnings)
+gtest_discover_tests(quell_store_tests DISCOVERY_TIMEOUT 30 TEST_PREFIX store.
+                     PROPERTIES TIMEOUT 180)
