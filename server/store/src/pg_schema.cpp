@@ -39,10 +39,17 @@ CREATE TABLE results (
   body bytea NOT NULL, compressed boolean NOT NULL, bytes bigint NOT NULL,
   checksum text NOT NULL,
   PRIMARY KEY (job_id, kind));
+-- Bodies are deflated by the service already: PostgreSQL's own TOAST compression (pglz)
+-- would only spend time on them.
+ALTER TABLE plants ALTER COLUMN body SET STORAGE EXTERNAL;
+ALTER TABLE plant_versions ALTER COLUMN body SET STORAGE EXTERNAL;
+ALTER TABLE jobs ALTER COLUMN body SET STORAGE EXTERNAL;
+ALTER TABLE results ALTER COLUMN body SET STORAGE EXTERNAL;
 CREATE TABLE measurements (
   job_id text NOT NULL, id text NOT NULL,
   body bytea NOT NULL, compressed boolean NOT NULL, bytes bigint NOT NULL,
   PRIMARY KEY (job_id, id));
+ALTER TABLE measurements ALTER COLUMN body SET STORAGE EXTERNAL;
 )sql";
 
 // Index i takes the schema from version i to i + 1. Append; never edit a released one.
