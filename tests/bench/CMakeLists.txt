@@ -94,3 +94,15 @@ target_include_directories(quell_bench_spline_search PRIVATE ${PROJECT_SOURCE_DI
 add_executable(quell_bench_coupled bench_coupled.cpp)
 quell_bench_reads_test_data(quell_bench_coupled)
 target_link_libraries(quell_bench_coupled PRIVATE benchmark::benchmark)
+
+# Store time per job on the file store and on PostgreSQL (issue 19: goal <= 2 ms per job).
+if(TARGET quell AND TARGET quell_test_postgres)
+  add_executable(quell_bench_store bench_store.cpp)
+  target_link_libraries(quell_bench_store PRIVATE quell::store quell_test_postgres
+                                                  benchmark::benchmark quell_warnings)
+  target_compile_definitions(quell_bench_store PRIVATE
+    QUELL_CLI_PATH="$<TARGET_FILE:quell>"
+    QUELL_SEED_JOB="${PROJECT_SOURCE_DIR}/tests/data/seed_butterfly_job.json"
+    QUELL_TINY_JOB="${PROJECT_SOURCE_DIR}/tests/server/data/tiny_valid_job.json")
+  add_dependencies(quell_bench_store quell)
+endif()
