@@ -2,8 +2,6 @@
 // (a restart) and damage a stored result the way that storage gets damaged.
 #pragma once
 
-#include <unistd.h>
-
 #include <atomic>
 #include <filesystem>
 #include <fstream>
@@ -15,30 +13,9 @@
 #include "postgres_cluster.hpp"
 #include "quell/store/file_store.hpp"
 #include "quell/store/postgres_store.hpp"
+#include "server_process.hpp"  // TempDir
 
 namespace quell::testing {
-
-namespace fs = std::filesystem;
-
-/// A fresh directory for one test, removed at its end.
-class ScratchDir {
- public:
-  ScratchDir() {
-    static std::atomic<int> counter{0};
-    path_ = fs::path(::testing::TempDir()) /
-            ("quell_store_" + std::to_string(getpid()) + "_" + std::to_string(counter++));
-    fs::remove_all(path_);
-    fs::create_directories(path_);
-  }
-  ~ScratchDir() {
-    std::error_code ignored;
-    fs::remove_all(path_, ignored);
-  }
-  const fs::path& path() const { return path_; }
-
- private:
-  fs::path path_;
-};
 
 /// One cluster per test process, started on first use (initdb ~2 s), stopped at exit.
 inline PostgresCluster& shared_cluster() {
@@ -66,7 +43,7 @@ class FileBackend {
   }
 
  private:
-  ScratchDir dir_;
+  TempDir dir_;
 };
 
 class PostgresBackend {
@@ -94,7 +71,7 @@ class PostgresBackend {
   const std::string& database() const { return database_; }
 
  private:
-  ScratchDir dir_;
+  TempDir dir_;
   std::string database_;
   std::string uri_;
 };
