@@ -105,6 +105,44 @@ TEST_F(PostgresServeTest, DatabaseDownIs503WithRetryAfterAndNothingIsLost) {
   EXPECT_EQ(server.wait_for_job(id)["status"], "succeeded");
 }
 
+// As tests/integration/storage_test.cpp's ResultFailingItsChecksumIsNotServed and
+// DamagedStreamedResultIsNotServed, with the byte flipped in the database.
+TEST_F(PostgresServeTest, ResultFailingItsChecksumIsNotServedAndRunsAgain) {
+  const fs::path data = dir_.path() / "data";
+  for (const char* kind : {"full", "served"}) {
+    std::string id;
+    {
+      ServerProcess server(data, args());
+      ASSERT_TRUE(server.started());
+      const auto posted = server.post("/api/v1/jobs", tiny_job().dump());
+      ASSERT_EQ(posted.status, 202) << posted.body;
+      id = json::parse(posted.body)["id"];
+      ASSERT_EQ(server.wait_for_job(id)["status"], "succeeded");
+      EXPECT_EQ(server.stop(SIGTERM), 0);
+    }
+    shared_cluster().exec(
+        "UPDATE results SET body = set_byte(body, length(body) / 2, "
+        "get_byte(body, length(body) / 2) # 1) WHERE job_id = '" +
+            id + "' AND kind = '" + kind + "'",
+        backend_.database());
+    {
+      ServerProcess server(data, args());
+      ASSERT_TRUE(server.started());
+      const auto refused = server.get("/api/v1/jobs/" + id + "/result");
+      EXPECT_EQ(refused.status, 500) << kind;
+      EXPECT_EQ(json::parse(refused.body)["error"]["code"], "result_damaged") << kind;
+      const json view = json::parse(server.get("/api/v1/jobs/" + id).body);
+      EXPECT_EQ(view["result_available"], false) << kind;
+      EXPECT_EQ(view["error"]["code"], "storage_error") << kind;
+    }
+    ServerProcess again(data, args());
+    ASSERT_TRUE(again.started());
+    EXPECT_EQ(again.wait_for_job(id)["status"], "succeeded") << kind;
+    EXPECT_EQ(again.get("/api/v1/jobs/" + id + "/result").status, 200) << kind;
+    EXPECT_THAT(again.log(), HasSubstr("re-queued job " + id)) << kind;
+  }
+}
+
 TEST_F(PostgresServeTest, UnreachableDatabaseAtStartIsAClearError) {
   const ProgramRun run =
       run_program(QUELL_CLI_PATH,
