@@ -21,6 +21,7 @@ add_library(quell_core
   src/spline_search.cpp
   src/plant_mimo.cpp
   src/coupled_solve.cpp
+  src/coupled_windowed.cpp
   src/learning_signals.cpp
   src/learning_refine.cpp
   src/compare.cpp

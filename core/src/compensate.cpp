@@ -855,7 +855,11 @@ CompensationResult detail::compensate_axes(const CompensationJob& job,
           initial.push_back(desired_initial_derivatives(desired.back(), job.sample_time_s,
                                                         job.initial_derivatives));
         }
-    detail::CoupledSolve s = detail::solve_coupled_group(job, g, spline, basis, desired, initial);
+    const double groups = static_cast<double>(job.coupled.size());
+    detail::CoupledSolve s =
+        detail::solve_coupled_group(job, g, spline, basis, desired, initial, [&](double f) {
+          return !progress || progress(0.9 * (static_cast<double>(g) + f) / groups);
+        });
     out.solver.condition_estimate = std::min(out.solver.condition_estimate, s.rcond);
     out.solver.iterations += s.iterations;
     if (s.status != SolverStatus::kOptimal) {

@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <tuple>
 
+#include "coupled_joint.hpp"
 #include "quell/error.hpp"
 #include "quell/filter.hpp"
 #include "quell/least_squares.hpp"
@@ -18,8 +19,8 @@
 namespace quell::detail {
 namespace {
 
-constexpr int kMaxOrder = 3;
-const char* const kOrderNames[] = {"velocity", "acceleration", "jerk"};
+constexpr int kMaxOrder = kJointMaxOrder;
+const auto& kOrderNames = kJointOrderNames;
 
 /// F[i].col(c): output i's response, from rest, to column c of N on input `input`.
 std::vector<Eigen::MatrixXd> filtered_columns(const MimoSystem& sys, int input,
@@ -38,77 +39,6 @@ std::vector<Eigen::MatrixXd> filtered_columns(const MimoSystem& sys, int input,
   return F;
 }
 
-/// |R P| <= limit at every sample (row) of every block. A block is dense over the stacked
-/// unknowns (an output limit: every input through that output) or banded on one axis' block
-/// (a command limit: N_r p_j).
-class JointLimits final : public ConstraintOracle {
- public:
-  struct Block {
-    Eigen::MatrixXd R;                     ///< dense rows, or empty
-    const BandedMatrix* banded = nullptr;  ///< N_r of one axis, at column offset
-    Eigen::Index offset = 0;
-    double limit = 0;
-    std::string label;  ///< "limits.command.velocity on axis 'x'"
-    Eigen::Index rows() const { return banded ? banded->rows() : R.rows(); }
-    Eigen::VectorXd times(const Eigen::VectorXd& p) const {
-      return banded ? Eigen::VectorXd(*banded * Eigen::VectorXd(p.segment(offset, banded->cols)))
-                    : Eigen::VectorXd(R * p);
-    }
-  };
-  JointLimits(std::vector<Block> blocks, Eigen::Index unknowns, double ts)
-      : blocks_(std::move(blocks)), unknowns_(unknowns), ts_(ts) {}
-
-  long most_violated(const Eigen::VectorXd& p, double tolerance) override {
-    long best = -1;
-    double worst = tolerance;
-    for (std::size_t b = 0; b < blocks_.size(); ++b) {
-      const Eigen::VectorXd v = blocks_[b].times(p);
-      for (Eigen::Index k = 0; k < v.size(); ++k) {
-        const double ratio = std::abs(v(k)) / blocks_[b].limit - 1.0;
-        if (ratio > worst) {
-          worst = ratio;
-          best = (static_cast<long>(b) * v.size() + k) * 2 + (v(k) < 0 ? 1 : 0);
-        }
-      }
-    }
-    return best;
-  }
-  LinearConstraint constraint(long id) override {
-    const auto [b, k, below] = decode(id);
-    const Block& block = blocks_[b];
-    LinearConstraint row{Eigen::VectorXd::Zero(unknowns_), -block.limit};
-    if (block.banded) {
-      row.a.segment(block.offset + block.banded->first_col[k], block.banded->width) =
-          block.banded->values.row(k).transpose();
-    } else {
-      row.a = block.R.row(k).transpose();
-    }
-    if (!below) row.a = -row.a;  // v <= L as -v >= -L; v >= -L as it is
-    return row;
-  }
-  std::string describe(long id) const override {
-    const auto [b, k, below] = decode(id);
-    char buf[96];
-    std::snprintf(buf, sizeof buf, " at t = %.6g s (sample %ld)", k * ts_, static_cast<long>(k));
-    return blocks_[b].label + buf;
-  }
-  double worst_ratio(const Eigen::VectorXd& p) const {
-    double worst = 0;
-    for (const Block& b : blocks_) worst = std::max(worst, max_abs(b.times(p)) / b.limit);
-    return worst;
-  }
-
- private:
-  std::tuple<std::size_t, Eigen::Index, bool> decode(long id) const {
-    const Eigen::Index rows = blocks_.front().rows();
-    const long sample = id / 2;
-    return {static_cast<std::size_t>(sample / rows), sample % rows, (id % 2) == 1};
-  }
-  std::vector<Block> blocks_;
-  Eigen::Index unknowns_;
-  double ts_;
-};
-
 /// (G_ij N)^T (G_ik N) column by column: column d through G_ik, then the adjoint pass of
 /// G_ij (O(n E nx^2) time, O(E) memory; no dense G N).
 Eigen::MatrixXd cross_gram(const LinearSystem& gij, const LinearSystem& gik,
@@ -122,14 +52,6 @@ Eigen::MatrixXd cross_gram(const LinearSystem& gij, const LinearSystem& gik,
   }
   return X;
 }
-
-struct JointSolution {
-  SolverStatus status = SolverStatus::kIllConditioned;
-  std::string message;
-  Eigen::VectorXd P;  ///< stacked p'_j
-  double rcond = 0;
-  int iterations = 0;
-};
 
 /// One joint solve on `sys`; `diagonal_only` keeps the channels G_jj alone (per-axis FBS).
 /// H_jk = sum_i (G_ij N)^T (G_ik N): the diagonal blocks by the filtered Gramian (gram.cpp),
@@ -223,35 +145,7 @@ JointSolution solve_joint(const CompensationJob& job, const MimoSystem& sys, boo
       }
     }
   JointLimits limits(std::move(blocks), static_cast<Eigen::Index>(m) * n, ts);
-  const QpResult qp = solve_qp(factor, ne.b, eq, limits);
-  out.iterations = qp.iterations;
-  switch (qp.status) {
-    case QpStatus::kOptimal:
-      out.status = SolverStatus::kOptimal;
-      break;
-    case QpStatus::kInfeasible:
-      out.status = SolverStatus::kInfeasible;
-      break;
-    case QpStatus::kMaxIterations:
-      out.status = SolverStatus::kMaxIterations;
-      break;
-    case QpStatus::kIllConditioned:
-      out.status = SolverStatus::kIllConditioned;
-      break;
-    case QpStatus::kCancelled:
-      out.status = SolverStatus::kCancelled;
-      break;
-  }
-  if (qp.status != QpStatus::kOptimal) {
-    out.message = qp.message;
-    return out;
-  }
-  if (limits.worst_ratio(qp.p) > 1 + 1e-6) {  // the QP guarantees it; never pass a breach on
-    out.status = SolverStatus::kInfeasible;
-    out.message = "internal check failed: a limit is exceeded after the joint limit solve";
-    return out;
-  }
-  out.P = qp.p;
+  take_qp_result(solve_qp(factor, ne.b, eq, limits), limits, out);
   return out;
 }
 
@@ -307,10 +201,6 @@ void validate_coupled(const CompensationJob& job) {
     }
   }
   if (job.coupled.empty()) return;
-  if (job.lookahead.mode == LookaheadMode::kLimited)
-    throw InvalidInput("lookahead.mode",
-                       "coupled axes are solved with full look-ahead only; the limited "
-                       "look-ahead joint solve is not implemented");
   if (!job.compare.empty())
     throw InvalidInput("compare",
                        "baselines are not evaluated on coupled axes; the result's "
@@ -331,7 +221,8 @@ void validate_coupled(const CompensationJob& job) {
 CoupledSolve solve_coupled_group(const CompensationJob& job, std::size_t g, const Spline& spline,
                                  const SampledBasis& basis,
                                  const std::vector<Eigen::VectorXd>& desired,
-                                 const std::vector<Eigen::VectorXd>& initial) {
+                                 const std::vector<Eigen::VectorXd>& initial,
+                                 const std::function<bool(double)>& progress) {
   const CoupledGroup& group = job.coupled[g];
   const int m = static_cast<int>(group.axes.size()), n = spline.control_points();
   const double ts = job.sample_time_s;
@@ -366,10 +257,22 @@ CoupledSolve solve_coupled_group(const CompensationJob& job, std::size_t g, cons
     }
   }
 
+  // Full look-ahead: one joint solve; limited: its windows, progress reported between them
+  // (the joint solve the first half, the per-axis comparison the second).
+  const auto solve = [&](bool diagonal_only) {
+    if (job.lookahead.mode == LookaheadMode::kFull)
+      return solve_joint(job, sys, diagonal_only, group.axes, basis, targets0, derivative_targets,
+                         eq);
+    const double from = diagonal_only ? 0.5 : 0.0;
+    return solve_joint_windowed(job, sys, diagonal_only, group.axes, spline, basis, targets0,
+                                derivative_targets, eq,
+                                [&](double f) { return !progress || progress(from + 0.5 * f); });
+  };
   CoupledSolve out;
   out.group.axes = group.axes;
-  const JointSolution joint =
-      solve_joint(job, sys, false, group.axes, basis, targets0, derivative_targets, eq);
+  out.group.lookahead = job.lookahead;
+  const JointSolution joint = solve(false);
+  out.group.windows = joint.windows;
   out.status = joint.status;
   out.message = joint.message;
   out.rcond = joint.rcond;
@@ -411,8 +314,12 @@ CoupledSolve solve_coupled_group(const CompensationJob& job, std::size_t g, cons
       out.group.cross_coupling.push_back(std::move(t));
     }
   // Per-axis FBS for comparison: each axis solved on G_jj alone, then run on the coupled plant.
-  const JointSolution separate =
-      solve_joint(job, sys, true, group.axes, basis, targets0, derivative_targets, eq);
+  const JointSolution separate = solve(true);
+  if (separate.status == SolverStatus::kCancelled) {
+    out.status = SolverStatus::kCancelled;
+    out.message = separate.message;
+    return out;
+  }
   if (separate.status == SolverStatus::kOptimal) {
     const Eigen::MatrixXd Ys = simulate(sys, commands(basis, separate.P, m));
     for (int i = 0; i < m; ++i) {
@@ -442,7 +349,10 @@ double coupled_memory_bytes(const CompensationJob& job, double samples, double n
     const double dense_rows = output_limits > 0 ? 2 * m * m * samples * n * 8 : 0;
     const double normal = 3 * 8 * (m * n) * (m * n);  // H, its factor, the polarization terms
     const double series = m * (m - 1) * samples * (8 + 24) + 4 * m * samples * 8;
-    peak = std::max(peak, output_limits * dense_rows + normal + series);
+    const double solve = job.lookahead.mode == LookaheadMode::kLimited
+                             ? windowed_joint_memory_bytes(job, m, samples, n)
+                             : output_limits * dense_rows + normal;
+    peak = std::max(peak, solve + series);
   }
   return peak;
 }

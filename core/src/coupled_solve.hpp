@@ -2,6 +2,7 @@
 #pragma once
 
 #include <cstddef>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -30,11 +31,13 @@ struct CoupledSolve {
 
 /// `desired[j]`: axis j's desired with the settle hold; `initial[j]`: its command derivatives
 /// 0..k at t = 0 (Eq. 11, absolute). Minimizes sum_i ||x_d,i - u0_i - sum_j G_ij N p'_j||^2
-/// (plus Eq. 13's weighted derivative terms) over all axes' control points at once.
+/// (plus Eq. 13's weighted derivative terms) over all axes' control points at once, or window
+/// by window with limited look-ahead (`progress` between windows, false cancels).
 CoupledSolve solve_coupled_group(const CompensationJob& job, std::size_t group,
                                  const Spline& spline, const SampledBasis& basis,
                                  const std::vector<Eigen::VectorXd>& desired,
-                                 const std::vector<Eigen::VectorXd>& initial);
+                                 const std::vector<Eigen::VectorXd>& initial,
+                                 const std::function<bool(double)>& progress = {});
 
 /// Peak bytes of the joint solves (normal matrix, dense filtered rows of output limits, coupling
 /// series) over the groups, for estimate_memory.

@@ -22,6 +22,7 @@
 #include "fixed_order.hpp"
 #include "quell/least_squares.hpp"
 #include "quell/lookahead.hpp"
+#include "window_plan.hpp"
 
 namespace quell::detail {
 
@@ -349,12 +350,7 @@ class WindowSolver : public WindowEngine {
   bool prebuild_pending(int windows) override { return unbuilt_plan(windows).has_value(); }
 
  private:
-  /// Where a window starts and ends, its free, known and committed columns.
-  struct Plan {
-    long k0 = 0, committed = 0;  // the window starts here with these columns committed
-    long k1 = 0, c1 = 0, kc0 = 0, next = 0, k0_next = 0;
-    bool operator==(const Plan&) const = default;
-  };
+  using Plan = WindowPlan;
   struct Prebuilt {
     Plan plan;
     CachedWindow window;
@@ -384,27 +380,7 @@ class WindowSolver : public WindowEngine {
   }
 
   Plan next_plan(long k0, long committed) const {
-    Plan p{k0, committed};
-    const long R = end_;
-    p.k1 = std::min(R, k0 + settings_.window_samples);
-    const long k1 = p.k1;
-    // Free columns [committed, c1): those with at least one knot span of their support in
-    // [k0, k1). A column that only grazes the window end barely moves its output and would
-    // make the window's normal matrix singular; it stays free for the next window.
-    long c1 = committed;
-    while (c1 < n_ && cols_.start(c1) + (cols_.end(c1) - cols_.start(c1)) / degree_plus_1_ < k1)
-      ++c1;
-    c1 = std::max(c1, committed + 1);
-    if (k1 == R) c1 = n_;
-    long kc0 = committed;  // known columns [kc0, committed): still active at k0
-    while (kc0 > p_base_ && cols_.end(kc0 - 1) > k0) --kc0;
-    // Commit the columns whose support ends in the first B samples (at least one).
-    long next = committed + 1;
-    while (next < c1 && cols_.end(next) <= k0 + settings_.commit_samples) ++next;
-    if (k1 == R) next = n_;
-    p.c1 = c1, p.kc0 = kc0, p.next = next;
-    p.k0_next = next < n_ ? cols_.start(next) : R;
-    return p;
+    return plan_window(cols_, n_, end_, p_base_, settings_, k0, committed);
   }
 
   bool window(WindowedResult& out) {

@@ -22,7 +22,8 @@ add_executable(quell_core_tests
   travel_limits_test.cpp
   spline_search_test.cpp
 
-  coupled_test.cpp)
+  coupled_test.cpp
+  coupled_limited_test.cpp)
 target_link_libraries(quell_core_tests PRIVATE quell::core nlohmann_json::nlohmann_json GTest::gtest_main
                                                quell_warnings)
 # ../../core/src: white-box tests of internal pieces (window_limits_test.cpp).

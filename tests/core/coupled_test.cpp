@@ -2,6 +2,7 @@
 // (tests/reference/coupled_reference.py: a representative H-frame with a racking mode).
 #include <gtest/gtest.h>
 
+#include "coupled_job.hpp"
 #include "quell/error.hpp"
 #include "quell/job.hpp"
 #include "quell/mimo.hpp"
@@ -10,30 +11,14 @@
 namespace quell {
 namespace {
 
+using testing::hframe_job;
 using testing::read_json;
-using testing::to_matrix;
 using testing::to_vector;
 
 const nlohmann::json& coupled_reference() {
   static const nlohmann::json ref =
       read_json(std::string(QUELL_REFERENCE_DIR) + "/coupled_reference.json");
   return ref;
-}
-
-/// The job file the script wrote, as a core job (no codec).
-CompensationJob hframe_job() {
-  const nlohmann::json j = read_json(std::string(QUELL_TEST_DATA_DIR) + "/coupled/hframe_job.json");
-  CompensationJob job;
-  job.sample_time_s = j.at("sample_time_s");
-  for (const auto& a : j.at("axes"))
-    job.axes.push_back({a.at("name"), to_vector(a.at("desired")), {}, {}});
-  const auto& model = j.at("coupled")[0].at("plant").at("model");
-  MimoStateSpaceModel ss{to_matrix(model.at("a")), to_matrix(model.at("b")),
-                         to_matrix(model.at("c")), to_matrix(model.at("d")), std::nullopt};
-  job.coupled.push_back({{"x", "y"}, ss});
-  job.spline.degree = j.at("spline").at("degree");
-  job.spline.control_points = j.at("spline").at("control_points").get<int>();
-  return job;
 }
 
 double rel_diff(const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
@@ -151,8 +136,10 @@ TEST(Coupled, RefusesBadGroupsWithTheirField) {
   std::get<MimoStateSpaceModel>(job.coupled[0].plant).a(0, 0) = 50;  // unstable
   EXPECT_EQ(field_of(job), "coupled[0].plant.model");
   job = hframe_job();
+  job.lookahead = {LookaheadMode::kLimited, 20, 10};  // a column's support is 64 samples
+  EXPECT_EQ(field_of(job), "lookahead.window_samples");
   job.lookahead = {LookaheadMode::kLimited, 200, 50};
-  EXPECT_EQ(field_of(job), "lookahead.mode");
+  EXPECT_EQ(field_of(job), "(accepted)");
   job = hframe_job();
   job.compare = {"zv"};
   EXPECT_EQ(field_of(job), "compare");

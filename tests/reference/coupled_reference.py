@@ -29,6 +29,19 @@ at once via expm([[A, B], [0, 0]] Ts) (checked against scipy.signal.cont2discret
 conditions (derivatives 0..2) on its own block (solve_kkt also cross-checks by null space).
 Per-axis FBS: each axis solved on its own diagonal channel Nt_jj only; both command sets are
 then run through the coupled plant, y = u0 + G (u - u0).
+
+Limited look-ahead (coupled_limited_reference.json): windows of W samples over the same dense
+matrices.  Column j of the spline lives on the samples whose knot span (g_s <= xi_k < g_s+1, the
+last sample in the last non-empty span) is one of s = j..j+m: samples [start_j, end_j).  A
+window [k0, k1 = min(k0 + W, E + 1)) frees the uncommitted columns whose first knot span,
+counted as (end_j - start_j) / (m + 1) samples (integer division), begins before k1 (at least
+one; every column in the last window); it then commits the free columns whose support ends by
+k0 + S (at least one; all in the last window), and the next window starts at start_j of the
+first uncommitted column.  Each window solves the joint least squares over every axis' free
+columns: outputs on [k0, k1) minus what the committed columns give (the whole coupled plant
+simulated from t = 0 with the committed coefficients only: no carried state here), with the
+initial-condition rows that still touch a free column (less their committed part).  Per-axis
+limited FBS is the same with every axis on its diagonal channel alone (its past included).
 """
 import json
 import math
@@ -54,6 +67,7 @@ TS = 0.001
 SAMPLES = 1001
 CONTROL_POINTS = 101
 DEGREE = 5
+LIMITED_CASES = [(150, 50), (300, 120)]  # (window_samples W, commit_samples S)
 
 
 def plant(P):
@@ -106,6 +120,100 @@ def filtered(Ad, Bd, Cd, Dd, N, i, j):
     return out
 
 
+def supports(g, m, E):
+    """[start_j, end_j) in samples of every column (knot spans j..j+m)."""
+    xi = np.arange(E + 1) / E
+    last = np.max(np.nonzero(g < g[-1])[0])
+    span = np.minimum(np.searchsorted(g, xi, side="right") - 1, last)
+    nb = len(g) - m - 1
+    start = np.array([np.argmax(span >= j) for j in range(nb)])
+    end = np.array([np.argmax(span > j + m) if np.any(span > j + m) else E + 1 for j in range(nb)])
+    return start, end
+
+
+def windowed(Ad, Bd, C, D, N, Nt, t, q, z, start, end, m, W, S, diagonal_only):
+    """The limited look-ahead scheme of the docstring; returns P (axes x columns, deviation)."""
+    R, nc = N.shape
+    axes = len(t)
+    P = np.zeros((axes, nc))
+    k0 = committed = 0
+    windows = 0
+    while committed < nc:
+        k1 = min(R, k0 + W)
+        c1 = committed
+        while c1 < nc and start[c1] + (end[c1] - start[c1]) // (m + 1) < k1:
+            c1 += 1
+        c1 = max(c1, committed + 1)
+        nxt = committed + 1
+        while nxt < c1 and end[nxt] <= k0 + S:
+            nxt += 1
+        if k1 == R:
+            c1 = nxt = nc
+        free = range(committed, c1)
+        Pk = P.copy()
+        Pk[:, committed:] = 0
+        U = N[:k1] @ Pk.T
+        if diagonal_only:  # per-axis FBS: each axis sees its own channel only
+            past = np.column_stack([sim(Ad, Bd[:, [i]], C[[i]], D[[i]][:, [i]], U[:, [i]])[k0:k1, 0]
+                                    for i in range(axes)])
+        else:
+            past = sim(Ad, Bd, C, D, U)[k0:k1]
+        M = np.block([[Nt[i][j][k0:k1][:, free] if (not diagonal_only or i == j)
+                       else np.zeros((k1 - k0, len(free))) for j in range(axes)]
+                      for i in range(axes)])
+        rhs = np.concatenate([t[i][k0:k1] - past[:, i] for i in range(axes)])
+        rows, vals = [], []
+        for j in range(axes):
+            for r in range(q.shape[0]):
+                row = np.zeros(axes * len(free))
+                row[j * len(free):(j + 1) * len(free)] = q[r, committed:c1]
+                if np.any(row != 0):
+                    rows.append(row)
+                    vals.append(z[j][r] - q[r, :committed] @ P[j, :committed])
+        if rows:
+            Q = np.array(rows)
+            nf = M.shape[1]
+            K = np.block([[M.T @ M, Q.T], [Q, np.zeros((len(rows), len(rows)))]])
+            sol = np.linalg.solve(K, np.concatenate([M.T @ rhs, vals]))[:nf]
+            fr.CHECKS["limited_W%d_S%d_%s_window%d_ic_residual" % (W, S, "diag" if diagonal_only else "joint", windows)] = \
+                float(np.max(np.abs(Q @ sol - vals)))
+        else:
+            sol = np.linalg.lstsq(M, rhs, rcond=None)[0]
+        for j in range(axes):
+            P[j, committed:c1] = sol[j * len(free):(j + 1) * len(free)]
+        windows += 1
+        committed = nxt
+        k0 = start[nxt] if nxt < nc else R
+    return P, windows
+
+
+def limited(Ad, Bd, C, D, N, Nt, t, q, z, g, u0, names):
+    """Joint and per-axis windowed solves for a few (W, S): coupled_limited_reference.json."""
+    E = N.shape[0] - 1
+    start, end = supports(g, DEGREE, E)
+    cases = []
+    for W, S in LIMITED_CASES:
+        case = {"window_samples": W, "commit_samples": S, "axes": []}
+        P, case["windows"] = windowed(Ad, Bd, C, D, N, Nt, t, q, z, start, end, DEGREE, W, S, False)
+        Ps, _ = windowed(Ad, Bd, C, D, N, Nt, t, q, z, start, end, DEGREE, W, S, True)
+        Y = sim(Ad, Bd, C, D, N @ P.T)
+        Ys = sim(Ad, Bd, C, D, N @ Ps.T)
+        for j in range(len(names)):
+            case["axes"].append({
+                "name": names[j],
+                "control_points": (P[j] + u0[j]).tolist(),
+                "predicted_output": (Y[:, j] + u0[j]).tolist(),
+                "rms_error": fr.rms(t[j] - Y[:, j]),
+                "max_error": float(np.max(np.abs(t[j] - Y[:, j]))),
+                "per_axis_fbs_rms_error": fr.rms(t[j] - Ys[:, j]),
+                "per_axis_fbs_max_error": float(np.max(np.abs(t[j] - Ys[:, j])))})
+        cases.append(case)
+        print("limited W=%d S=%d (%d windows): %s" % (W, S, case["windows"], ", ".join(
+            "%s joint %.4g per-axis %.4g" % (a["name"], a["rms_error"], a["per_axis_fbs_rms_error"])
+            for a in case["axes"])))
+    return cases
+
+
 def main():
     A, B, C, D = plant(PARAMS)
     fr.check("dc_gain_is_identity", np.max(np.abs(C @ np.linalg.solve(-A, B) - np.eye(2))), 1e-12)
@@ -115,7 +223,7 @@ def main():
     xd = desired()
     E = SAMPLES - 1
     n = CONTROL_POINTS - 1
-    _, mats = fr.basis(E, n, DEGREE, TS, rmax=2)
+    g, mats = fr.basis(E, n, DEGREE, TS, rmax=2)
     N = mats[0]
     Nt = [[filtered(Ad, Bd, C, D, N, i, j) for j in range(2)] for i in range(2)]
     for i in range(2):
@@ -182,6 +290,12 @@ def main():
            "axes": axes, "cross_coupling": cross, "checks": fr.CHECKS}
     with open(os.path.join(HERE, "coupled_reference.json"), "w") as f:
         json.dump(ref, f, indent=1)
+        f.write("\n")
+    lim = {"source": "windowed joint scheme of coupled_reference.py's docstring on hframe_job.json",
+           "cases": limited(Ad, Bd, C, D, N, Nt, t, q, z, g, u0, names), "checks": {
+               k: v for k, v in fr.CHECKS.items() if k.startswith("limited_")}}
+    with open(os.path.join(HERE, "coupled_limited_reference.json"), "w") as f:
+        json.dump(lim, f, indent=1)
         f.write("\n")
     for a in axes:
         print("%s: uncompensated rms %.4g, per-axis FBS rms %.4g, joint FBS rms %.4g (max %.4g / %.4g / %.4g)" % (

@@ -105,7 +105,7 @@ struct CompensationJob {
   /// "zv", "mzv", "zvd", "ei", "2hei", "3hei" (input shapers, quell/baselines.hpp) or "zpetc";
   /// empty (the default) for none.
   std::vector<std::string> compare;
-  /// C2 "coupled": groups of axes solved jointly (full look-ahead only); empty for none.
+  /// C2 "coupled": groups of axes solved jointly (full or limited look-ahead); empty for none.
   std::vector<CoupledGroup> coupled;
 };
 
@@ -177,6 +177,8 @@ struct CoupledGroupResult {
   std::vector<PerAxisFbsMetrics> per_axis_fbs;
   std::string per_axis_fbs_message;          ///< why per_axis_fbs is empty
   std::vector<CouplingTerm> cross_coupling;  ///< every ordered pair (output, input), i != j
+  Lookahead lookahead;                       ///< the job's look-ahead, which the joint solve used
+  long windows = 0;  ///< limited look-ahead: windows of the joint solve; 0 when full
 };
 
 enum class SolverStatus { kOptimal, kInfeasible, kMaxIterations, kIllConditioned, kCancelled };
@@ -196,7 +198,7 @@ struct CompensationResult {
   std::optional<ContourMetrics> contour;  ///< for 2+ axes
   SolverSummary solver;
   std::optional<SplineSearchReport> spline_search;  ///< when the job searched its spline
-  std::vector<CoupledGroupResult> coupled;  ///< one per CompensationJob::coupled group
+  std::vector<CoupledGroupResult> coupled;          ///< one per CompensationJob::coupled group
   bool succeeded() const { return solver.status == SolverStatus::kOptimal; }
 };
 
