@@ -371,8 +371,9 @@ paths:
         through one inline MIMO plant (`model.type` `mimo_state_space` with `a`, `b` (nx x axes),
         `c` (axes x nx), `d`, optional `sample_time_s`; or `mimo_modal` with modes of
         `frequency_hz`, `damping_ratio`, `input_shape`, `output_shape`). A grouped axis gives no
-        `plant`; full look-ahead only; no `compare`. The result adds `coupled[]`: per-axis FBS
-        (diagonal channels only) run on the coupled plant, and the cross-coupling terms.
+        `plant`; full or limited look-ahead (each window one joint solve); no `compare`. The
+        result adds `coupled[]`: per-axis FBS (diagonal channels only) run on the coupled plant,
+        the cross-coupling terms and the `lookahead` used (limited: W, B and the windows).
 
         `toolpath {gcode | polyline}` with `machine` (instead of `axes`; issue 17): the toolpath
         is planned on the machine (exact arcs, junction-deviation corners, look-ahead, per-axis

@@ -81,8 +81,8 @@ TEST(CoupledCodec, RefusesWhatItCannotUse) {
   job["coupled"][0]["axs"] = 1;
   expect_job_invalid(job, "coupled[0].axs", "did you mean 'axes'");
   job = coupled_job();
-  job["lookahead"] = {{"mode", "limited"}, {"window_samples", 100}, {"commit_samples", 20}};
-  expect_job_invalid(job, "lookahead.mode", "full look-ahead only");
+  job["objective"] = {{"norm", "inf"}};  // still not joint
+  expect_job_invalid(job, "objective.norm", "not available with coupled axes");
   // A MIMO model is not an axis plant.
   json plant = {{"model", {{"type", "mimo_modal"}, {"modes", json::array()}}}};
   expect_invalid([&] { plant_from_json(plant); }, "model.type", "coupled[].plant");
@@ -104,6 +104,26 @@ TEST(CoupledCodec, ResultHasTheCouplingBlock) {
   EXPECT_EQ(yx.at("series").size(), 201u);
   EXPECT_GT(yx.at("peak").get<double>(), 1e-3);  // the shared mode moves y with x's command
   EXPECT_EQ(group["cross_coupling"][0].at("peak").get<double>(), 0.0);  // G_xy = 0
+  EXPECT_EQ(group.at("lookahead"), json({{"mode", "full"}}));
+}
+
+TEST(CoupledCodec, LimitedLookaheadIsReadAndReported) {
+  json request = coupled_job();
+  request["spline"] = {{"degree", 3}, {"knot_spacing_samples", 10}};  // supports of 40 samples
+  request["lookahead"] = {{"mode", "limited"}, {"window_samples", 100}, {"commit_samples", 20}};
+  const CompensationJob job = job_from_json(request, no_stored_plants());
+  EXPECT_EQ(job.lookahead.mode, LookaheadMode::kLimited);
+  const CompensationResult result = compensate(job);
+  ASSERT_TRUE(result.succeeded()) << result.solver.message;
+  const json c3 = json::parse(result_to_json_text(result, "j1", {}));
+  const json& lookahead = c3.at("coupled").at(0).at("lookahead");
+  EXPECT_EQ(lookahead.at("mode"), "limited");
+  EXPECT_EQ(lookahead.at("window_samples"), 100);
+  EXPECT_EQ(lookahead.at("commit_samples"), 20);
+  EXPECT_GT(lookahead.at("windows").get<long>(), 1);
+  request["lookahead"]["window_samples"] = 4;  // shorter than one basis function's support
+  request["lookahead"]["commit_samples"] = 2;
+  expect_job_invalid(request, "lookahead.window_samples", "must cover one basis function");
 }
 
 }  // namespace

@@ -3,6 +3,7 @@
 
 #include <string>
 
+#include "quell/codec/enums.hpp"
 #include "quell/codec/limits.hpp"
 #include "quell/error.hpp"
 
@@ -110,6 +111,13 @@ json coupled_to_json(const std::vector<CoupledGroupResult>& groups) {
                    {"per_axis_fbs", std::move(per_axis)},
                    {"cross_coupling", std::move(cross)}};
     if (!g.per_axis_fbs_message.empty()) object["per_axis_fbs_message"] = g.per_axis_fbs_message;
+    json lookahead = {{"mode", enum_to_string(g.lookahead.mode)}};
+    if (g.lookahead.mode == LookaheadMode::kLimited) {
+      lookahead["window_samples"] = g.lookahead.window_samples;
+      lookahead["commit_samples"] = g.lookahead.commit_samples;
+      lookahead["windows"] = g.windows;
+    }
+    object["lookahead"] = std::move(lookahead);
     out.push_back(std::move(object));
   }
   return out;
