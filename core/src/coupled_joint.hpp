@@ -151,7 +151,7 @@ inline void take_qp_result(const QpResult& qp, const JointLimits& limits, JointS
 /// (window_plan.hpp), each a joint least squares / QP over every axis' free control points
 /// with the carried MIMO state's free response through every output. Arguments as
 /// solve_joint's (coupled_solve.cpp); `eq` holds the whole problem's initial conditions.
-JointSolution solve_joint_windowed(const CompensationJob& job, const MimoSystem& sys,
+JointSolution solve_joint_windowed(const CompensationJob& job, const MimoSystem& plant,
                                    bool diagonal_only, const std::vector<std::string>& names,
                                    const Spline& spline, const SampledBasis& basis,
                                    const std::vector<Eigen::VectorXd>& targets0,

@@ -65,6 +65,40 @@ void BM_Coupled_JointVelocityLimit(benchmark::State& state) {
 }
 BENCHMARK(BM_Coupled_JointVelocityLimit)->Arg(1)->Unit(benchmark::kMillisecond);
 
+// Limited look-ahead (W 200, B 100): the joint windows (coupled_windowed.cpp, which also run the
+// per-axis comparison windows on the diagonal channels) against the SISO window engine on the
+// same axes' diagonal channels.
+quell::CompensationJob limited(quell::CompensationJob job) {
+  job.lookahead = {quell::LookaheadMode::kLimited, 200, 100};
+  return job;
+}
+
+void BM_Coupled_JointLimited(benchmark::State& state) {
+  const quell::CompensationJob job = limited(hframe(static_cast<int>(state.range(0)), true));
+  for (auto _ : state) benchmark::DoNotOptimize(quell::compensate(job));
+  state.counters["samples"] = static_cast<double>(job.axes[0].desired.size());
+}
+BENCHMARK(BM_Coupled_JointLimited)->Arg(1)->Arg(2)->Arg(4)->Arg(16)->Unit(benchmark::kMillisecond);
+
+void BM_Coupled_PerAxisLimited(benchmark::State& state) {
+  const quell::CompensationJob job = limited(hframe(static_cast<int>(state.range(0)), false));
+  for (auto _ : state) benchmark::DoNotOptimize(quell::compensate(job));
+  state.counters["samples"] = static_cast<double>(job.axes[0].desired.size());
+}
+BENCHMARK(BM_Coupled_PerAxisLimited)
+    ->Arg(1)
+    ->Arg(2)
+    ->Arg(4)
+    ->Arg(16)
+    ->Unit(benchmark::kMillisecond);
+
+void BM_Coupled_JointLimitedVelocityLimit(benchmark::State& state) {
+  quell::CompensationJob job = limited(hframe(static_cast<int>(state.range(0)), true));
+  job.limits.command.velocity() = 180;
+  for (auto _ : state) benchmark::DoNotOptimize(quell::compensate(job));
+}
+BENCHMARK(BM_Coupled_JointLimitedVelocityLimit)->Arg(1)->Unit(benchmark::kMillisecond);
+
 }  // namespace
 
 BENCHMARK_MAIN();

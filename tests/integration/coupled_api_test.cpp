@@ -32,6 +32,22 @@ double max_rel_diff(const json& got, const json& want) {
   return diff / scale;
 }
 
+/// Posts the job, waits for it and returns its C3 result (checked against the result schema),
+/// or an empty object when it did not succeed.
+json solved(ServerProcess& server, const json& job) {
+  const auto accepted = server.post("/api/v1/jobs", job.dump());
+  EXPECT_EQ(accepted.status, 202) << accepted.body;
+  if (accepted.status != 202) return json::object();
+  const std::string id = json::parse(accepted.body).at("id");
+  const std::string status = server.wait_for_job(id).value("status", "");
+  EXPECT_EQ(status, "succeeded");
+  if (status != "succeeded") return json::object();
+  const json result = json::parse(server.get("/api/v1/jobs/" + id + "/result").body);
+  EXPECT_THAT(validate_schema(json::parse(read_text(kSchemaDir / "result.schema.json")), result),
+              IsEmpty());
+  return result;
+}
+
 class CoupledApiTest : public ::testing::Test {
  protected:
   TempDir dir_;
@@ -45,13 +61,8 @@ TEST_F(CoupledApiTest, JointSolveMatchesTheReferenceAndBeatsPerAxisFbs) {
                               {{"plant.schema.json",
                                 json::parse(read_text(kSchemaDir / "plant.schema.json"))}}),
               IsEmpty());
-  const auto accepted = server.post("/api/v1/jobs", job.dump());
-  ASSERT_EQ(accepted.status, 202) << accepted.body;
-  const std::string id = json::parse(accepted.body).at("id");
-  ASSERT_EQ(server.wait_for_job(id).value("status", ""), "succeeded");
-  const json result = json::parse(server.get("/api/v1/jobs/" + id + "/result").body);
-  EXPECT_THAT(validate_schema(json::parse(read_text(kSchemaDir / "result.schema.json")), result),
-              IsEmpty());
+  const json result = solved(server, job);
+  ASSERT_TRUE(result.contains("coupled")) << result.dump();
   const json ref = reference();
   for (std::size_t a = 0; a < 2; ++a) {
     const json& axis = result.at("axes")[a];
@@ -74,6 +85,37 @@ TEST_F(CoupledApiTest, JointSolveMatchesTheReferenceAndBeatsPerAxisFbs) {
   EXPECT_NEAR(cross[1]["peak"].get<double>(),
               ref["cross_coupling"]["y_from_x"]["peak"].get<double>(),
               1e-6 * ref["cross_coupling"]["y_from_x"]["peak"].get<double>());
+}
+
+TEST_F(CoupledApiTest, LimitedLookaheadMatchesTheWindowedReference) {
+  ServerProcess server(dir_.path() / "data");
+  ASSERT_TRUE(server.started()) << server.banner();
+  const json ref = json::parse(
+      read_text(kSharedTestData.parent_path() / "reference" / "coupled_limited_reference.json"));
+  const json& c = ref.at("cases")[0];
+  json job = hframe_job();
+  job["lookahead"] = {{"mode", "limited"},
+                      {"window_samples", c.at("window_samples")},
+                      {"commit_samples", c.at("commit_samples")}};
+  const json result = solved(server, job);
+  ASSERT_TRUE(result.contains("coupled")) << result.dump();
+  const json& group = result.at("coupled")[0];
+  EXPECT_EQ(group.at("lookahead"), json({{"mode", "limited"},
+                                         {"window_samples", c.at("window_samples")},
+                                         {"commit_samples", c.at("commit_samples")},
+                                         {"windows", c.at("windows")}}));
+  for (std::size_t a = 0; a < 2; ++a) {
+    const json& want = c.at("axes")[a];
+    SCOPED_TRACE(want.at("name").get<std::string>());
+    EXPECT_LT(max_rel_diff(result["axes"][a].at("control_points"), want.at("control_points")),
+              1e-6);
+    EXPECT_NEAR(group["per_axis_fbs"][a].at("rms_error").get<double>(),
+                want.at("per_axis_fbs_rms_error").get<double>(),
+                1e-6 * want.at("per_axis_fbs_rms_error").get<double>());
+  }
+  // Limited joint FBS against limited per-axis FBS on Y (reference: 0.0138 -> 0.00011 RMS).
+  EXPECT_LT(result["axes"][1]["metrics"]["rms_error"].get<double>(),
+            group["per_axis_fbs"][1]["rms_error"].get<double>() / 50);
 }
 
 TEST_F(CoupledApiTest, RefusalsNameTheField) {
@@ -100,6 +142,10 @@ TEST_F(CoupledApiTest, RefusalsNameTheField) {
   job = hframe_job();
   job["compare"] = {"zv"};
   expect_refused("/api/v1/jobs", job, "compare", "not evaluated on coupled axes");
+  job = hframe_job();
+  job["lookahead"] = {{"mode", "limited"}, {"window_samples", 30}, {"commit_samples", 10}};
+  expect_refused("/api/v1/jobs", job, "lookahead.window_samples",
+                 "must cover one basis function support");
   expect_refused("/api/v1/plants", job["coupled"][0]["plant"], "model.type", "coupled[].plant");
 }
 
