@@ -6,7 +6,10 @@
 // with x(k0) the MIMO state the committed commands left (one per tracked derivative order),
 // carried exactly from window to window. The window's matrices are dense and built per window:
 // groups are a few axes and a window a few hundred samples (no layout cache as on one axis).
+#include <algorithm>
+#include <optional>
 #include <string>
+#include <vector>
 
 #include "coupled_joint.hpp"
 #include "quell/least_squares.hpp"
