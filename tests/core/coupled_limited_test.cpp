@@ -116,6 +116,17 @@ TEST(CoupledLimited, ReportsAnInfeasibleLimitWithItsWindowAndSample) {
       << r.solver.message;
 }
 
+TEST(CoupledLimited, MemoryEstimateCountsWindowsNotTheWholeNormalMatrix) {
+  // Full: 3 (m n)^2 doubles for H (202 unknowns); limited: per window, m nf unknowns.
+  CompensationJob job = hframe_job();
+  job.spline.control_points = 801;  // many columns: the full normal matrix dominates
+  const double full = estimate_memory(job).bytes;
+  job.lookahead = {LookaheadMode::kLimited, 150, 50};
+  const double windowed = estimate_memory(job).bytes;
+  EXPECT_GT(full, 3 * 8.0 * 1602 * 1602);
+  EXPECT_LT(windowed, full / 4);
+}
+
 TEST(CoupledLimited, CancelsBetweenWindows) {
   // Two calls for the axes, one before the group: the sixth comes from inside its windows.
   int calls = 0;
