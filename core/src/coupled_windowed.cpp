@@ -156,8 +156,7 @@ JointSolution solve_joint_windowed(const CompensationJob& job, const MimoSystem&
       const BandedMatrix& N = basis.N(s.order);
       Eigen::VectorXd x = s.state;  // the window's past through every output
       const Eigen::MatrixXd past = respond(sys, x, committed_command(N, P, committed, k0, k1));
-      const std::vector<Eigen::MatrixXd> F =
-          free_response(sys, N, k0, k1, committed, c1);
+      const std::vector<Eigen::MatrixXd> F = free_response(sys, N, k0, k1, committed, c1);
       const double w2 = s.weight * s.weight;
       for (int i = 0; i < m && w2 > 0; ++i) {
         const Eigen::VectorXd& target = s.order == 0 ? targets0[i] : derivatives[i][s.order - 1];
@@ -211,7 +210,10 @@ JointSolution solve_joint_windowed(const CompensationJob& job, const MimoSystem&
     if (blocks.empty()) {
       const LeastSquaresSolution sol = solve_equality_constrained(factor, b, eqw);
       window.status = sol.ok ? SolverStatus::kOptimal : SolverStatus::kIllConditioned;
-      window.message = "the window's initial conditions cannot be met";
+      if (!sol.ok)
+        window.message =
+            "the joint filtered basis under the initial conditions is numerically "
+            "rank deficient; use a longer window_samples or fewer control points";
       window.P = sol.p;
     } else {
       JointLimits limits(std::move(blocks), unknowns, ts, k0);
