@@ -19,7 +19,7 @@ add_library(quell_core
   src/metrics.cpp
   src/compensate.cpp
   src/spline_search.cpp
-  src/plant_mimo.cpp
+  src/plant_mimo.cpp src/identify_mimo.cpp
   src/coupled_solve.cpp
   src/learning_signals.cpp
   src/learning_refine.cpp

@@ -76,6 +76,19 @@ Eigen::MatrixXcd basis(const Poles& poles, const std::vector<Complex>& x);
 /// A pole moved to the stable region (left half plane / inside the unit circle) with a margin.
 Complex stabilized(Complex pole, bool discrete);
 
+/// Least squares min ||M x - rhs|| with every column of M normalised first (conditioning).
+Eigen::VectorXd solve_scaled(Eigen::MatrixXd M, const Eigen::VectorXd& rhs);
+
+/// The zeros of the relocation's sigma(x) = c~^T (xI - A)^-1 b + d~, stabilized: the new poles.
+Poles zeros_of_sigma(const Poles& poles, const Eigen::VectorXd& c_tilde, double d_tilde,
+                     bool discrete);
+
+/// Largest pole displacement relative to the pole's size; infinity if the structure changed.
+double pole_change(Poles a, Poles b);
+
+/// M lightly damped starting pairs spread linearly over the band of `p`.
+Poles starting_poles(const Problem& p, int modes);
+
 /// Vector fitting: starting poles relocated until they settle (or max_iterations); returns the
 /// poles with the best residue fit. `iterations` and `converged` are set.
 Poles relocate_poles(const Problem& p, const FitOptions& options, int& iterations, bool& converged);

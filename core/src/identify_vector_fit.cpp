@@ -13,7 +13,6 @@
 #include "identify_detail.hpp"
 
 namespace quell::detail {
-namespace {
 
 // Least squares min ||M x - rhs|| with every column of M normalised first (conditioning).
 Eigen::VectorXd solve_scaled(Eigen::MatrixXd M, const Eigen::VectorXd& rhs) {
@@ -58,6 +57,8 @@ Poles zeros_of_sigma(const Poles& poles, const Eigen::VectorXd& c_tilde, double 
   return next;
 }
 
+namespace {
+
 // One relaxed relocation step (Gustavsen 2006).
 Poles relocation_step(const Poles& poles, const Problem& p) {
   const Eigen::MatrixXcd phi = basis(poles, p.x);
@@ -86,6 +87,8 @@ Poles relocation_step(const Poles& poles, const Problem& p) {
   }
   return zeros_of_sigma(poles, x.segment(N, N), d_tilde, p.discrete);
 }
+
+}  // namespace
 
 // Largest pole displacement relative to the pole's size; infinity if the structure changed.
 double pole_change(Poles a, Poles b) {
@@ -121,8 +124,6 @@ Poles starting_poles(const Problem& p, int modes) {
   }
   return poles;
 }
-
-}  // namespace
 
 Eigen::Index column_count(const Poles& poles) {
   Eigen::Index n = 0;

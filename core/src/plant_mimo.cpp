@@ -62,9 +62,10 @@ void validate_form(const MimoModalModel& modal, int axes) {
     const std::pair<const Eigen::VectorXd*, const char*> shapes[] = {
         {&m.input_shape, "input_shape"},
         {&m.output_shape, "output_shape"},
-        {&m.output_velocity_shape, "output_velocity_shape"}};
+        {&m.output_velocity_shape, "output_velocity_shape"},
+        {&m.input_velocity_shape, "input_velocity_shape"}};
     for (const auto& [v, name] : shapes) {
-      const bool optional = v == &m.output_velocity_shape;
+      const bool optional = v == &m.output_velocity_shape || v == &m.input_velocity_shape;
       if (v->size() != axes && !(optional && v->size() == 0))
         throw InvalidInput(at + "." + name, "must have one value per axis of the group (" +
                                                 std::to_string(axes) + "), got " +
@@ -94,6 +95,7 @@ MimoSystem realize(const MimoModalModel& modal) {
     const double w = 2 * std::numbers::pi * m.frequency_hz;
     s.A.block(2 * k, 2 * k, 2, 2) << 0, 1, -w * w, -2 * m.damping_ratio * w;
     s.B.row(2 * k + 1) = m.input_shape.transpose();
+    if (m.input_velocity_shape.size() > 0) s.B.row(2 * k) = m.input_velocity_shape.transpose();
     s.C.col(2 * k) = m.output_shape;
     if (m.output_velocity_shape.size() > 0) s.C.col(2 * k + 1) = m.output_velocity_shape;
   }

@@ -1,6 +1,7 @@
 add_executable(quell_core_tests
   identify_test.cpp
   identify_fbs_test.cpp
+  identify_mimo_test.cpp
   bspline_test.cpp
   plant_test.cpp
   filter_test.cpp

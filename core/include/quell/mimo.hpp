@@ -24,13 +24,18 @@ struct MimoStateSpaceModel {
 };
 
 /// One shared mode: G_ij(s) += (out_i in_j + out_vel_i in_j s) / (s^2 + 2 zeta w s + w^2),
-/// i.e. Eq. 1's alpha_ij = output_shape_i input_shape_j and beta_ij likewise.
+/// i.e. Eq. 1's alpha_ij = output_shape_i input_shape_j and beta_ij likewise. Realized with the
+/// states [q, q'] of the mode: q' = v + iv.u, v' = -w^2 q - 2 zeta w v + in.u, y += out q +
+/// out_vel v; with an input_velocity_shape iv the numerator becomes
+/// out ((s + 2 zeta w) iv^T + in^T) + out_vel (s in^T - w^2 iv^T), which holds any complex
+/// rank-1 residue (a non-proportionally damped mode: an identified coupled plant's racking).
 struct MimoMode {
   double frequency_hz = 0;
   double damping_ratio = 0;
   Eigen::VectorXd input_shape;            ///< participation of each input (axes), 1/s^2
   Eigen::VectorXd output_shape;           ///< mode shape at each output (axes)
   Eigen::VectorXd output_velocity_shape;  ///< beta part (axes); empty: zero
+  Eigen::VectorXd input_velocity_shape;   ///< input into q itself (axes), 1/s; empty: zero
 };
 
 struct MimoModalModel {
