@@ -232,6 +232,14 @@ paths:
         `model.real[3]` (not a number; NaN arrives as null), `model.modes` (too few points
         for the modes), `model.band_hz` (no point in the band); for CSV `line 7`, `modes`,
         `band_hz`.
+
+        A coupled axis group's plant (`mimo_state_space`, `mimo_modal`; issue 21) is stored
+        too, validated with its field (`model.c`), and listed with `inputs` and `outputs`. A
+        model of type `frf_matrix` (`frequency_hz`, `real` and `imag` as
+        [output][input][frequency], `modes`) is identified to a `mimo_modal` plant (shared poles
+        by stacked vector fitting, rank-1 residue matrices) with `fit.per_channel`; frequencies x
+        channels at most 20,000 (400 `model.frequency_hz`), that x modes^2 at most 2e6 (400
+        `model.modes`). `GET /plants/{id}/frequency_response` of a MIMO plant is a 400.
       security: [{bearer: []}, {}]
       parameters:
         - {name: modes, in: query, schema: {type: integer, minimum: 1, maximum: 50}, description: 'text/csv only, required: modes to fit'}
@@ -367,10 +375,12 @@ paths:
         `learn_from.measurement`). The result adds `learn_from`, `series_id` and
         `axes[i].learning`.
 
-        `coupled [{axes, plant}]` (claim 11): axes whose dynamics are coupled, solved jointly
-        through one inline MIMO plant (`model.type` `mimo_state_space` with `a`, `b` (nx x axes),
-        `c` (axes x nx), `d`, optional `sample_time_s`; or `mimo_modal` with modes of
-        `frequency_hz`, `damping_ratio`, `input_shape`, `output_shape`). A grouped axis gives no
+        `coupled [{axes, plant | plant_id (+ plant_version)}]` (claim 11): axes whose dynamics
+        are coupled, solved jointly through one MIMO plant, inline or stored (`plant_id` of a
+        MIMO plant; an axis' `plant_id` of one is refused at `axes[i].plant_id`): `model.type`
+        `mimo_state_space` with `a`, `b` (nx x axes), `c` (axes x nx), `d`, optional
+        `sample_time_s`; or `mimo_modal` with modes of `frequency_hz`, `damping_ratio`,
+        `input_shape`, `output_shape`, optional `output_velocity_shape`, `input_velocity_shape`. A grouped axis gives no
         `plant`; full look-ahead only; no `compare`. The result adds `coupled[]`: per-axis FBS
         (diagonal channels only) run on the coupled plant, and the cross-coupling terms.
 

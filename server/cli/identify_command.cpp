@@ -15,6 +15,7 @@
 #include "progress_bar.hpp"
 #include "quell/codec/frf_codec.hpp"
 #include "quell/codec/json_codec.hpp"
+#include "quell/codec/mimo_codec.hpp"
 #include "quell/error.hpp"
 
 namespace quell::cli {
@@ -168,6 +169,29 @@ codec::FrfPlant identify_json(const nlohmann::json& document, const IdentifyOpti
   }
 }
 
+// An FRF matrix ("frf_matrix", plant or bare model object): the coupled group's mimo_modal
+// plant, or nullopt when the document is something else.
+std::optional<nlohmann::json> identify_matrix(const nlohmann::json& document,
+                                              const IdentifyOptions& options,
+                                              const std::string& fallback_name) {
+  if (!document.is_object()) return std::nullopt;
+  const bool is_plant = document.contains("model");
+  nlohmann::json model = is_plant ? document.at("model") : document;
+  if (!codec::is_frf_matrix_model(model)) return std::nullopt;
+  if (options.modes) model["modes"] = *options.modes;
+  std::string name = options.name.empty() ? fallback_name : options.name;
+  if (is_plant && document.contains("name") && document["name"].is_string())
+    name = document["name"].get<std::string>();
+  try {
+    const codec::FrfMatrixInput input = codec::read_frf_matrix(model);
+    return codec::identified_mimo_plant_to_json(
+        name, fit_mimo_modal_model(input.measurement, input.options));
+  } catch (const InvalidInput& error) {
+    if (!is_plant) throw;
+    throw error.at("model");
+  }
+}
+
 void write_output(const IdentifyOptions& options, const std::string& text, std::ostream& out) {
   if (!options.output_path) {
     out << text << '\n' << std::flush;
@@ -203,7 +227,9 @@ its fit quality ("fit": relative_rms_error, band_hz, per_mode, ...). PLANT.json 
 or model object of type "frf" (frequency_hz, real, imag, modes, band_hz?, weights?,
 unity_dc_gain?) or "io_data" (sample_time_s, input, output, modes, segment_length?, ...);
 '-' reads standard input. A .csv file holds frequency,real,imag or
-frequency,magnitude_db,phase_deg rows (header optional).
+frequency,magnitude_db,phase_deg rows (header optional). A model of type "frf_matrix"
+(frequency_hz, real[i][j], imag[i][j] for output i and input j, modes) gives a coupled axis
+group's plant of type mimo_modal with its fit per channel.
 
 Options:
   -o, --output FILE     Write the plant to FILE instead of standard output.
@@ -247,7 +273,12 @@ int run_identify(std::span<const std::string> args, std::istream& in, std::ostre
             "--band-hz and --unity-dc-gain are for CSV input; give band_hz "
             "and unity_dc_gain in the JSON model"};
       }
-      plant = identify_json(codec::parse_json(text), options, name, progress);
+      const nlohmann::json document = codec::parse_json(text);
+      if (const auto matrix = identify_matrix(document, options, "")) {
+        write_output(options, matrix->dump(options.pretty ? 2 : -1), out);
+        return kExitSuccess;
+      }
+      plant = identify_json(document, options, name, progress);
     }
   } catch (const IdentifyUsageError& error) {
     err << "error: " << error.message << '\n';

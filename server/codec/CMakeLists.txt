@@ -6,7 +6,7 @@ add_library(quell_codec
   src/plant_codec.cpp
   src/job_sections.cpp
   src/job_codec.cpp
-  src/coupled_codec.cpp
+  src/coupled_codec.cpp src/mimo_codec.cpp
   src/measurement_codec.cpp
   src/measurement_csv.cpp
   src/result_codec.cpp

@@ -56,7 +56,8 @@ if(TARGET quell-controller AND QUELL_NODE_FOR_TESTS)
 endif()
 
 # Coupled axes over REST (claim 11): the H-frame job against its dense reference.
-add_executable(quell_coupled_integration_tests coupled_api_test.cpp json_schema.cpp)
+add_executable(quell_coupled_integration_tests coupled_api_test.cpp mimo_plants_api_test.cpp
+  json_schema.cpp)
 target_link_libraries(quell_coupled_integration_tests PRIVATE quell_test_server GTest::gmock
   GTest::gtest_main quell_warnings)
 gtest_discover_tests(quell_coupled_integration_tests DISCOVERY_TIMEOUT 30

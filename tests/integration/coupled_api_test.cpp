@@ -100,7 +100,11 @@ TEST_F(CoupledApiTest, RefusalsNameTheField) {
   job = hframe_job();
   job["compare"] = {"zv"};
   expect_refused("/api/v1/jobs", job, "compare", "not evaluated on coupled axes");
-  expect_refused("/api/v1/plants", job["coupled"][0]["plant"], "model.type", "coupled[].plant");
+  // A MIMO model inline as an axis plant (stored MIMO plants: mimo_plants_api_test.cpp).
+  job = {
+      {"sample_time_s", 0.001},
+      {"axes", {{{"name", "x"}, {"desired", {0.0, 0.1}}, {"plant", job["coupled"][0]["plant"]}}}}};
+  expect_refused("/api/v1/jobs", job, "axes[0].plant.model.type", "coupled[].plant");
 }
 
 }  // namespace

@@ -5,6 +5,8 @@
 
 #include "codec_test_support.hpp"
 #include "quell/codec/json_codec.hpp"
+#include "quell/codec/mimo_codec.hpp"
+#include "quell/error.hpp"
 
 namespace quell::codec {
 namespace {
@@ -86,6 +88,80 @@ TEST(CoupledCodec, RefusesWhatItCannotUse) {
   // A MIMO model is not an axis plant.
   json plant = {{"model", {{"type", "mimo_modal"}, {"modes", json::array()}}}};
   expect_invalid([&] { plant_from_json(plant); }, "model.type", "coupled[].plant");
+}
+
+TEST(CoupledCodec, StoredMimoPlantRoundTripsAndIsUsedByPlantId) {
+  json plant = coupled_job()["coupled"][0]["plant"];
+  plant["model"]["modes"][0]["input_velocity_shape"] = {0.5, -0.25};
+  const PlantRecord record = mimo_plant_from_json(plant);
+  ASSERT_TRUE(record.mimo);
+  EXPECT_EQ(mimo_axes(*record.mimo), 2);
+  EXPECT_EQ(plant_to_json(record), plant);  // what is stored is what was posted
+  const auto& mode = std::get<MimoModalModel>(*record.mimo).modes[0];
+  EXPECT_EQ(mode.input_velocity_shape(1), -0.25);
+
+  json by_id = coupled_job();
+  by_id["coupled"][0] = {{"axes", {"x", "y"}}, {"plant_id", "gantry"}, {"plant_version", 1}};
+  std::optional<PlantReference> asked;
+  const MimoPlantResolver resolve_mimo =
+      [&](const PlantReference& reference) -> std::optional<MimoPlantModel> {
+    asked = reference;
+    if (reference.id != "gantry") return std::nullopt;
+    return record.mimo;
+  };
+  const CompensationJob job = job_from_json(by_id, VersionedPlantResolver{}, resolve_mimo);
+  ASSERT_TRUE(asked);
+  EXPECT_EQ(asked->version, 1);
+  EXPECT_EQ(std::get<MimoModalModel>(job.coupled.at(0).plant).modes[0].input_velocity_shape(0),
+            0.5);
+
+  by_id["coupled"][0]["plant_id"] = "nothing";
+  expect_invalid([&] { job_from_json(by_id, VersionedPlantResolver{}, resolve_mimo); },
+                 "coupled[0].plant_version", "has no version 1");
+  by_id["coupled"][0].erase("plant_version");
+  expect_invalid([&] { job_from_json(by_id, VersionedPlantResolver{}, resolve_mimo); },
+                 "coupled[0].plant_id", "unknown plant id 'nothing'");
+  expect_job_invalid(by_id, "coupled[0].plant_id", "unknown plant id");  // no store at all
+  by_id["coupled"][0]["plant"] = plant;
+  expect_job_invalid(by_id, "coupled[0]", "either plant or plant_id");
+  by_id["coupled"][0] = {{"axes", {"x", "y"}}};
+  expect_job_invalid(by_id, "coupled[0].plant", "or give plant_id");
+  // A resolver's refusal (an axis' id naming a MIMO plant) is reported at the axis' plant_id.
+  json axis_job = testing::valid_job();
+  axis_job["axes"][0].erase("plant");
+  axis_job["axes"][0]["plant_id"] = "gantry";
+  const VersionedPlantResolver refuse = [](const PlantReference&) -> std::optional<PlantModel> {
+    throw InvalidInput("", "plant 'gantry' is a MIMO plant");
+  };
+  expect_invalid([&] { job_from_json(axis_job, refuse); }, "axes[0].plant_id", "MIMO plant");
+  // Non-square or mis-sized stored plants name the model field.
+  plant["model"]["modes"][1]["output_shape"] = {1.0};
+  expect_invalid([&] { mimo_plant_from_json(plant); }, "model.modes[1].output_shape",
+                 "one value per axis");
+}
+
+TEST(CoupledCodec, FrfMatrixReadsItsChannelsAndNamesBadOnes) {
+  const json model = {{"type", "frf_matrix"},
+                      {"frequency_hz", {1.0, 2.0, 3.0}},
+                      {"real", {{{1, 2, 3}, {0, 0, 0}}, {{0, 0, 0}, {4, 5, 6}}}},
+                      {"imag", {{{0, 0, 0}, {0, 0, 0}}, {{0, 0, 0}, {0, 0, -1}}}},
+                      {"modes", 1}};
+  const FrfMatrixInput input = read_frf_matrix(model);
+  ASSERT_EQ(input.measurement.response.size(), 2u);
+  EXPECT_EQ(input.measurement.response[1][1][2], std::complex<double>(6, -1));
+  EXPECT_EQ(input.options.modes, 1);
+  json bad = model;
+  bad["real"][0][1] = {0, 0};
+  expect_invalid([&] { read_frf_matrix(bad); }, "real[0][1]", "one frequency grid");
+  bad = model;
+  bad["imag"][1][0][2] = nullptr;
+  expect_invalid([&] { read_frf_matrix(bad); }, "imag[1][0][2]", "number");
+  bad = model;
+  bad["imag"].erase(1);
+  expect_invalid([&] { read_frf_matrix(bad); }, "imag", "rows");
+  bad = model;
+  bad["modes"] = 0;
+  expect_invalid([&] { read_frf_matrix(bad); }, "modes", "");
 }
 
 TEST(CoupledCodec, ResultHasTheCouplingBlock) {

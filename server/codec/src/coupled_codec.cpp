@@ -36,8 +36,8 @@ MimoModalModel read_mimo_modal(const JsonNode& model) {
   MimoModalModel modal;
   for (std::size_t i = 0; i < count; ++i) {
     const JsonNode mode = modes.element(i);
-    mode.expect_object(
-        {"frequency_hz", "damping_ratio", "input_shape", "output_shape", "output_velocity_shape"});
+    mode.expect_object({"frequency_hz", "damping_ratio", "input_shape", "output_shape",
+                        "output_velocity_shape", "input_velocity_shape"});
     MimoMode m;
     m.frequency_hz = mode.required("frequency_hz").number();
     m.damping_ratio = mode.required("damping_ratio").number();
@@ -45,15 +45,16 @@ MimoModalModel read_mimo_modal(const JsonNode& model) {
     m.output_shape = read_vector(mode.required("output_shape"), kMaxAxes);
     if (const auto v = mode.optional("output_velocity_shape"))
       m.output_velocity_shape = read_vector(*v, kMaxAxes);
+    if (const auto v = mode.optional("input_velocity_shape"))
+      m.input_velocity_shape = read_vector(*v, kMaxAxes);
     modal.modes.push_back(std::move(m));
   }
   return modal;
 }
 
-MimoPlantModel read_mimo_plant(const JsonNode& plant) {
-  plant.expect_object({"name", "model"});
-  if (const auto name = plant.optional("name")) name->string(kMaxNameLength);
-  const JsonNode model = plant.required("model");
+}  // namespace
+
+MimoPlantModel read_mimo_model(const JsonNode& model) {
   model.expect_object();
   const JsonNode type_node = model.required("type");
   const std::string type = type_node.string(kMaxNameLength);
@@ -63,23 +64,57 @@ MimoPlantModel read_mimo_plant(const JsonNode& plant) {
                  "' (allowed: mimo_state_space, mimo_modal)");
 }
 
+namespace {
+
+MimoPlantModel read_mimo_plant(const JsonNode& plant) {
+  plant.expect_object({"name", "model"});
+  if (const auto name = plant.optional("name")) name->string(kMaxNameLength);
+  return read_mimo_model(plant.required("model"));
+}
+
+// coupled[g].plant_id (+ plant_version): a stored MIMO plant, as axes[].plant_id finds theirs.
+MimoPlantModel read_stored_mimo_plant(const JsonNode& group, const MimoPlantResolver& resolve) {
+  const JsonNode plant_id = group.required("plant_id");
+  PlantReference reference{.id = plant_id.string(kMaxNameLength)};
+  const auto plant_version = group.optional("plant_version");
+  if (plant_version) reference.version = static_cast<int>(plant_version->integer(1, 1'000'000'000));
+  std::optional<MimoPlantModel> stored;
+  try {
+    if (resolve) stored = resolve(reference);
+  } catch (const InvalidInput& error) {
+    plant_id.fail(error.problem());  // e.g. a single-axis plant
+  }
+  if (!stored && plant_version)
+    plant_version->fail("plant '" + reference.id + "' has no version " +
+                        std::to_string(*reference.version));
+  if (!stored) plant_id.fail("unknown plant id '" + reference.id + "'");
+  return std::move(*stored);
+}
+
 json series_json(const Eigen::VectorXd& v) {
   return json(std::vector<double>(v.data(), v.data() + v.size()));
 }
 
 }  // namespace
 
-std::vector<CoupledGroup> read_coupled(const JsonNode& coupled) {
+std::vector<CoupledGroup> read_coupled(const JsonNode& coupled, const MimoPlantResolver& resolve) {
   const std::size_t count = coupled.expect_array(kMaxAxes / 2, /*allow_empty=*/true);
   std::vector<CoupledGroup> groups;
   for (std::size_t g = 0; g < count; ++g) {
     const JsonNode group = coupled.element(g);
-    group.expect_object({"axes", "plant"});
+    group.expect_object({"axes", "plant", "plant_id", "plant_version"});
+    const auto plant = group.optional("plant");
+    if (plant && group.has("plant_id")) group.fail("give either plant or plant_id, not both");
+    if (group.has("plant_version") && !group.has("plant_id"))
+      group.required("plant_version").fail("only used with plant_id");
+    if (!plant && !group.has("plant_id"))
+      throw InvalidInput(join_path(group.path(), "plant"),
+                         "missing required field (or give plant_id)");
     CoupledGroup out;
     const JsonNode axes = group.required("axes");
     const std::size_t n = axes.expect_array(kMaxAxes);
     for (std::size_t k = 0; k < n; ++k) out.axes.push_back(axes.element(k).string(kMaxNameLength));
-    out.plant = read_mimo_plant(group.required("plant"));
+    out.plant = plant ? read_mimo_plant(*plant) : read_stored_mimo_plant(group, resolve);
     groups.push_back(std::move(out));
   }
   return groups;

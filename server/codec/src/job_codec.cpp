@@ -52,7 +52,12 @@ PlantModel read_axis_plant(const JsonNode& axis, const VersionedPlantResolver& r
     reference.version = static_cast<int>(plant_version->integer(1, 1'000'000'000));
   }
   const std::string& id = reference.id;
-  std::optional<PlantModel> stored = resolve ? resolve(reference) : std::nullopt;
+  std::optional<PlantModel> stored;
+  try {
+    if (resolve) stored = resolve(reference);
+  } catch (const InvalidInput& error) {
+    plant_id->fail(error.problem());  // e.g. a MIMO plant, which belongs to a coupled group
+  }
   if (!stored && plant_version) {
     plant_version->fail("plant '" + id + "' has no version " + std::to_string(*reference.version));
   }
@@ -169,6 +174,11 @@ void read_job_options(const JsonNode& root, CompensationJob& result) {
 }  // namespace detail
 
 CompensationJob read_job(const json& job, const VersionedPlantResolver& resolve) {
+  return read_job(job, resolve, MimoPlantResolver{});
+}
+
+CompensationJob read_job(const json& job, const VersionedPlantResolver& resolve,
+                         const MimoPlantResolver& resolve_mimo) {
   if (is_toolpath_job(job)) return read_toolpath_job(job, resolve).job;
   const JsonNode root(job, "");
   root.expect_object({"sample_time_s", "axes", "spline", "limits", "initial_conditions",
@@ -177,7 +187,7 @@ CompensationJob read_job(const json& job, const VersionedPlantResolver& resolve)
   CompensationJob result;
   result.sample_time_s = root.required("sample_time_s").positive_number();
   if (const auto coupled = root.optional("coupled"))
-    result.coupled = detail::read_coupled(*coupled);
+    result.coupled = detail::read_coupled(*coupled, resolve_mimo);
   result.axes = read_axes(root.required("axes"), resolve, result.coupled);
   detail::read_job_options(root, result);
   detail::check_problem_size(root, result);
@@ -185,7 +195,12 @@ CompensationJob read_job(const json& job, const VersionedPlantResolver& resolve)
 }
 
 CompensationJob job_from_json(const json& job, const VersionedPlantResolver& resolve) {
-  CompensationJob result = read_job(job, resolve);
+  return job_from_json(job, resolve, MimoPlantResolver{});
+}
+
+CompensationJob job_from_json(const json& job, const VersionedPlantResolver& resolve,
+                              const MimoPlantResolver& resolve_mimo) {
+  CompensationJob result = read_job(job, resolve, resolve_mimo);
   quell::validate(result);  // core's rules; its field paths are C2 paths already
   return result;
 }

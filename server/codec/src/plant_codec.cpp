@@ -9,6 +9,7 @@
 #include "quell/codec/frf_codec.hpp"
 #include "quell/codec/json_codec.hpp"
 #include "quell/codec/limits.hpp"
+#include "quell/codec/mimo_codec.hpp"
 #include "quell/error.hpp"
 
 namespace quell::codec {
@@ -257,7 +258,8 @@ PlantRecord plant_from_json(const json& plant) {
 json plant_to_json(const PlantRecord& plant) {
   json object = json::object();
   if (!plant.name.empty()) object["name"] = plant.name;
-  object["model"] = plant_model_to_json(plant.model);
+  object["model"] =
+      plant.mimo ? mimo_plant_model_to_json(*plant.mimo) : plant_model_to_json(plant.model);
   return object;
 }
 

@@ -4,6 +4,7 @@
 #include <vector>
 
 #include "quell/codec/json_codec.hpp"
+#include "quell/codec/mimo_codec.hpp"
 #include "quell/error.hpp"
 
 namespace quell::service {
@@ -63,6 +64,18 @@ codec::VersionedPlantResolver record_resolver(const json& record) {
   };
 }
 
+// The record's copies of the MIMO plants of coupled[].plant_id.
+codec::MimoPlantResolver record_mimo_resolver(const json& record) {
+  static const json kNone = json::object();
+  const json& versions = record.contains("plant_versions") ? record.at("plant_versions") : kNone;
+  return [&versions](const codec::PlantReference& reference) -> std::optional<MimoPlantModel> {
+    const std::string version = std::to_string(reference.version.value_or(1));
+    if (!versions.contains(reference.id) || !versions.at(reference.id).contains(version))
+      return std::nullopt;
+    return codec::mimo_plant_from_json(versions.at(reference.id).at(version)).mimo;
+  };
+}
+
 }  // namespace
 
 std::shared_ptr<const codec::ToolpathJob> toolpath_from_record(const json& record) {
@@ -72,7 +85,8 @@ std::shared_ptr<const codec::ToolpathJob> toolpath_from_record(const json& recor
 }
 
 CompensationJob job_from_record(const json& record) {
-  CompensationJob job = codec::job_from_json(record.at("job"), record_resolver(record));
+  CompensationJob job =
+      codec::job_from_json(record.at("job"), record_resolver(record), record_mimo_resolver(record));
   if (record.contains("learning")) {
     const json& steps = record.at("learning");
     for (std::size_t a = 0; a < job.axes.size() && a < steps.size(); ++a) {

@@ -50,6 +50,7 @@ HttpResponse queue_job(const Context& context, const json& body, QueuedJobExtras
     const std::string& id = reference.id;
     // Another tenant's plant is not there for this caller (404, as for GET /plants/{id}).
     if (const auto entry = context.plants.find(id); entry && context.caller.sees(entry->owner)) {
+      refuse_mimo_for_axis(*entry);
       const int number = reference.version
                              ? *reference.version
                              : newest_seen.try_emplace(id, entry->newest_version()).first->second;
@@ -69,6 +70,27 @@ HttpResponse queue_job(const Context& context, const json& body, QueuedJobExtras
     }
     return std::nullopt;
   };
+  // coupled[].plant_id: a stored MIMO plant, copied into the record the same way.
+  const codec::MimoPlantResolver resolve_mimo =
+      [&](const codec::PlantReference& reference) -> std::optional<MimoPlantModel> {
+    const std::string& id = reference.id;
+    const auto entry = context.plants.find(id);
+    if (!entry || !context.caller.sees(entry->owner)) return std::nullopt;
+    if (!entry->record.mimo) {
+      throw InvalidInput("", "plant '" + id +
+                                 "' is a single-axis plant: a coupled group needs a "
+                                 "mimo_state_space or mimo_modal plant");
+    }
+    const int number = reference.version
+                           ? *reference.version
+                           : newest_seen.try_emplace(id, entry->newest_version()).first->second;
+    const auto version = entry->version(number);
+    if (!version || !version->mimo) return std::nullopt;
+    used_versions[id][number] =
+        codec::plant_to_json({.name = entry->record.name, .model = {}, .mimo = version->mimo});
+    used_plants[id] = used_versions[id].rbegin()->second;
+    return *version->mimo;
+  };
   CompensationJob job;
   std::shared_ptr<const codec::ToolpathJob> toolpath;
   const std::size_t max_samples = context.config.limits.max_samples_per_axis;
@@ -80,7 +102,7 @@ HttpResponse queue_job(const Context& context, const json& body, QueuedJobExtras
       job = read->job;
       toolpath = std::move(read);
     } else {
-      job = codec::job_from_json(body, resolve);
+      job = codec::job_from_json(body, resolve, resolve_mimo);
     }
   } catch (const TooManySamples& too_long) {
     return error_response(400, "too_many_samples", too_long.field(), too_long.problem());
@@ -154,6 +176,13 @@ HttpResponse queue_job(const Context& context, const json& body, QueuedJobExtras
         axis.contains("plant_version") ? axis["plant_version"].get<int>() : newest_seen.at(id);
     axis["plant_version"] = version;
     annotations["axes"][annotated]["plant"] = {{"id", id}, {"version", version}};
+  }
+  if (stored_body.contains("coupled") && stored_body["coupled"].is_array()) {
+    for (json& group : stored_body["coupled"]) {
+      if (!group.contains("plant_id") || !group["plant_id"].is_string()) continue;
+      const std::string id = group["plant_id"].get<std::string>();
+      if (!group.contains("plant_version")) group["plant_version"] = newest_seen.at(id);
+    }
   }
   json plants = json::object();
   for (auto& [id, plant] : used_plants) plants[id] = std::move(plant);

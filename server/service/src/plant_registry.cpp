@@ -5,6 +5,8 @@
 #include <stdexcept>
 
 #include "quell/codec/frf_codec.hpp"
+#include "quell/codec/mimo_codec.hpp"
+#include "quell/error.hpp"
 #include "quell/service/clock.hpp"
 
 namespace quell::service {
@@ -14,6 +16,10 @@ nlohmann::json record_to_json(const PlantEntry& entry) {
   nlohmann::json object = codec::plant_to_json(entry.record);
   object["id"] = entry.id;
   object["created_at"] = entry.created_at;
+  if (entry.record.mimo) {  // a coupled group's plant: one input and one output per axis
+    object["inputs"] = codec::mimo_axes(*entry.record.mimo);
+    object["outputs"] = codec::mimo_axes(*entry.record.mimo);
+  }
   if (entry.measurement) object["fit"] = entry.measurement->fit;
   object["version"] = entry.newest_version();
   if (!entry.owner.empty()) object["owner"] = entry.owner;
@@ -27,10 +33,13 @@ std::shared_ptr<const PlantVersion> first_version(const PlantEntry& entry,
   version->version = 1;
   version->created_ms = entry.created_ms;
   version->model = model;
-  version->version_json = {{"version", 1},
-                           {"created_at", entry.created_at},
-                           {"source", {{"kind", "posted"}}},
-                           {"model", codec::plant_model_to_json(model)}};
+  version->mimo = entry.record.mimo;
+  version->version_json = {
+      {"version", 1},
+      {"created_at", entry.created_at},
+      {"source", {{"kind", "posted"}}},
+      {"model", entry.record.mimo ? codec::mimo_plant_model_to_json(*entry.record.mimo)
+                                  : codec::plant_model_to_json(model)}};
   if (entry.measurement) version->version_json["fit_summary"] = entry.measurement->fit;
   return version;
 }
@@ -58,13 +67,20 @@ std::shared_ptr<const PlantVersion> version_from_json(const nlohmann::json& stor
 
 }  // namespace
 
+void refuse_mimo_for_axis(const PlantEntry& entry) {
+  if (!entry.record.mimo) return;
+  throw InvalidInput("", "plant '" + entry.id + "' is a MIMO plant for a group of " +
+                             std::to_string(codec::mimo_axes(*entry.record.mimo)) +
+                             " axes: reference it from coupled[].plant_id, not from an axis");
+}
+
 std::shared_ptr<const PlantVersion> PlantEntry::version(int number) const {
   if (number < 1 || number > static_cast<int>(versions.size())) return nullptr;
   return versions[static_cast<std::size_t>(number - 1)];
 }
 
 nlohmann::json PlantEntry::detail_json() const {
-  if (!measurement) return record_json;
+  if (!measurement || measurement->frf.frequency_hz.empty()) return record_json;
   nlohmann::json object = record_json;
   object["measurement"] = codec::frf_to_json(measurement->frf);
   return object;
@@ -82,11 +98,14 @@ void PlantRegistry::restore(const std::vector<nlohmann::json>& records,
       entry->owner = stored.value("owner", std::string());
       nlohmann::json plant = {{"model", stored.at("model")}};
       if (stored.contains("name")) plant["name"] = stored["name"];
-      entry->record = codec::plant_from_json(plant);
-      // An identified plant comes back with its stored measurement and fit, not refitted.
-      if (stored.contains("measurement") && stored.contains("fit")) {
+      entry->record = codec::is_mimo_model(plant["model"]) ? codec::mimo_plant_from_json(plant)
+                                                           : codec::plant_from_json(plant);
+      // An identified plant comes back with its stored measurement and fit, not refitted (a
+      // MIMO plant identified from an FRF matrix keeps its fit only).
+      if (stored.contains("fit") && (stored.contains("measurement") || entry->record.mimo)) {
         auto measurement = std::make_shared<PlantMeasurement>();
-        measurement->frf = codec::frf_from_json(stored["measurement"]);
+        if (stored.contains("measurement"))
+          measurement->frf = codec::frf_from_json(stored["measurement"]);
         measurement->fit = stored["fit"];
         entry->measurement = std::move(measurement);
       }
@@ -211,6 +230,7 @@ codec::PlantResolver PlantRegistry::resolver() const {
   return [this](const std::string& id) -> std::optional<PlantModel> {
     const auto entry = find(id);
     if (!entry) return std::nullopt;
+    refuse_mimo_for_axis(*entry);
     return entry->record.model;
   };
 }

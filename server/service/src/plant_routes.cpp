@@ -13,6 +13,7 @@
 #include "quell/codec/frf_codec.hpp"
 #include "quell/codec/json_codec.hpp"
 #include "quell/codec/limits.hpp"
+#include "quell/codec/mimo_codec.hpp"
 #include "quell/error.hpp"
 #include "quell/service/frequency_response.hpp"
 #include "routes.hpp"
@@ -68,6 +69,59 @@ HttpResponse store_measured(const Context& context, std::string name, codec::Mea
   auto measurement = std::make_shared<PlantMeasurement>();
   measurement->fit = codec::fit_quality_to_json(plant);
   measurement->frf = std::move(plant.measurement);
+  return created(context.plants.add(std::move(record), std::nullopt, std::move(measurement),
+                                    context.caller.tenant));
+}
+
+// A coupled group's plant identified from an FRF matrix ("model": {"type": "frf_matrix"}): the
+// budgets of a single FRF, counted over every channel (frequencies x channels, and that times
+// modes^2), so one request costs no more than the largest SISO fit.
+HttpResponse store_frf_matrix(const Context& context, const json& body) {
+  codec::PlantRecord record;
+  auto measurement = std::make_shared<PlantMeasurement>();
+  try {
+    for (const auto& [key, value] : body.items())
+      if (key != "name" && key != "model")
+        throw InvalidInput(key, "unknown field; allowed fields: name, model");
+    if (body.contains("name")) {
+      if (!body["name"].is_string() ||
+          body["name"].get<std::string>().size() > codec::kMaxNameLength)
+        throw InvalidInput("name", "expected a string of at most " +
+                                       std::to_string(codec::kMaxNameLength) + " characters");
+      record.name = body["name"].get<std::string>();
+    }
+    codec::FrfMatrixInput input;
+    try {
+      input = codec::read_frf_matrix(body["model"]);
+      validate(input.measurement, input.options);
+    } catch (const InvalidInput& error) {
+      throw error.at("model");
+    }
+    const ServiceLimits& limits = context.config.limits;
+    const std::size_t channels =
+        input.measurement.response.size() * input.measurement.response.size();
+    const std::size_t values = input.measurement.frequency_hz.size() * channels;
+    if (values > limits.max_fit_points) {
+      throw InvalidInput("model.frequency_hz",
+                         std::to_string(input.measurement.frequency_hz.size()) + " frequencies x " +
+                             std::to_string(channels) + " channels = " + std::to_string(values) +
+                             " values to fit, more than this service's " +
+                             std::to_string(limits.max_fit_points) + " (thin the measurement)");
+    }
+    const auto modes = static_cast<std::size_t>(input.options.modes);
+    if (values * modes * modes > limits.max_fit_work) {
+      throw InvalidInput("model.modes", "fitting " + std::to_string(modes) + " modes to " +
+                                            std::to_string(values) +
+                                            " values is more than this service does per request "
+                                            "(frequencies x channels x modes^2 <= " +
+                                            std::to_string(limits.max_fit_work) + ")");
+    }
+    const MimoModalFit fit = fit_mimo_modal_model(input.measurement, input.options);
+    record.mimo = fit.model;
+    measurement->fit = codec::mimo_fit_quality_to_json(fit);
+  } catch (const std::exception& invalid_plant) {
+    return invalid("invalid_field", invalid_plant);
+  }
   return created(context.plants.add(std::move(record), std::nullopt, std::move(measurement),
                                     context.caller.tenant));
 }
@@ -160,9 +214,13 @@ HttpResponse post_plant(const Context& context, const HttpRequest& request, cons
     }
     return store_measured(context, std::move(input.name), std::move(input.model), "model.");
   }
+  if (body->is_object() && body->contains("model") && codec::is_frf_matrix_model((*body)["model"]))
+    return store_frf_matrix(context, *body);
   codec::PlantRecord record;
   try {
-    record = codec::plant_from_json(*body);
+    const bool mimo =
+        body->is_object() && body->contains("model") && codec::is_mimo_model((*body)["model"]);
+    record = mimo ? codec::mimo_plant_from_json(*body) : codec::plant_from_json(*body);
   } catch (const std::exception& invalid_plant) {
     return invalid("invalid_field", invalid_plant);
   }
@@ -224,6 +282,12 @@ HttpResponse get_frequency_response(const Context& context, const std::string& i
                                     const Target& target) {
   const auto entry = context.plants.find(id);
   if (!entry) return not_found("plant", id);
+  if (entry->record.mimo) {
+    return error_response(400, "invalid_field", "id",
+                          "plant '" + id +
+                              "' is a MIMO plant: its frequency response per channel is not "
+                              "served yet (GET /plants/{id} gives the model)");
+  }
   try {
     const double f_min = query_number(target, "f_min", 1.0);
     const double f_max = query_number(target, "f_max", 1000.0);

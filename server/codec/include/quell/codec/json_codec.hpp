@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "quell/job.hpp"
+#include "quell/mimo.hpp"
 #include "quell/plant.hpp"
 
 namespace quell::codec {
@@ -32,6 +33,11 @@ struct PlantReference {
 /// nullopt when there is none.
 using VersionedPlantResolver = std::function<std::optional<PlantModel>(const PlantReference&)>;
 
+/// Finds a stored MIMO plant for C2 "coupled[].plant_id" (+ "plant_version"); nullopt when
+/// there is none. May throw InvalidInput (field "") for an id that is not a MIMO plant: the
+/// codec reports it at the plant_id's path.
+using MimoPlantResolver = std::function<std::optional<MimoPlantModel>(const PlantReference&)>;
+
 /// Parses JSON text. Syntax errors, number overflow ("1e400") and duplicate keys in an object
 /// become InvalidInput (field "" or the duplicated key's path) with line and column.
 nlohmann::json parse_json(std::string_view text);
@@ -46,13 +52,16 @@ nlohmann::json plant_model_to_json(const PlantModel& model);
 /// A C1 plant object: {"name": ..., "model": {...}}.
 struct PlantRecord {
   std::string name;  ///< optional in JSON; empty when not given
-  PlantModel model;
+  PlantModel model;  ///< unused when `mimo` is set
+  /// A coupled group's plant (mimo_codec.hpp: mimo_plant_from_json); plant_from_json never
+  /// sets it (an axis plant is single-input single-output).
+  std::optional<MimoPlantModel> mimo;
 };
 
 /// C1 plant object -> PlantRecord. Field paths relative to the plant ("model.modes[0].alpha").
 PlantRecord plant_from_json(const nlohmann::json& plant);
 
-/// PlantRecord -> C1 plant object ("name" left out when empty).
+/// PlantRecord -> C1 plant object ("name" left out when empty; a MIMO model when `mimo`).
 nlohmann::json plant_to_json(const PlantRecord& plant);
 
 /// C2 job -> CompensationJob, fully validated (quell::validate(CompensationJob) included), with
@@ -69,6 +78,12 @@ CompensationJob read_job(const nlohmann::json& job, const PlantResolver& resolve
 /// an unknown field): the REST service expands it into a full job first.
 CompensationJob job_from_json(const nlohmann::json& job, const VersionedPlantResolver& resolve);
 CompensationJob read_job(const nlohmann::json& job, const VersionedPlantResolver& resolve);
+
+/// The same with stored MIMO plants for coupled[].plant_id (without: every such id is unknown).
+CompensationJob job_from_json(const nlohmann::json& job, const VersionedPlantResolver& resolve,
+                              const MimoPlantResolver& resolve_mimo);
+CompensationJob read_job(const nlohmann::json& job, const VersionedPlantResolver& resolve,
+                         const MimoPlantResolver& resolve_mimo);
 
 /// What result_to_json adds beyond C3 (large series, off by default).
 struct ResultJsonOptions {

@@ -30,6 +30,7 @@ struct PlantVersion {
   int version = 1;
   std::int64_t created_ms = 0;
   PlantModel model;
+  std::optional<MimoPlantModel> mimo;  ///< set for a coupled group's plant (then `model` is unused)
   /// {"version", "created_at", "source": {"kind": "posted"} | {"kind": "measurement", "job_id",
   /// "measurement_id", "from_version"}, "model", "fit_summary"?}: GET /plants/{id}/versions
   nlohmann::json version_json;
@@ -42,7 +43,8 @@ struct PlantEntry {
   std::string owner;  ///< the tenant that posted it ("" before tenants: admin's only)
   /// name and the newest version's model (version 1: the fitted one when identified)
   codec::PlantRecord record;
-  /// {"id", "created_at", "name"?, "model", "fit"?, "version"}: what POST and GET /plants
+  /// {"id", "created_at", "name"?, "model", "fit"?, "version", "inputs"?, "outputs"? (MIMO)}:
+  /// what POST and GET /plants
   /// return; model and version of the newest version
   nlohmann::json record_json;
   /// Oldest first; versions[v - 1] is version v; never empty.
@@ -56,6 +58,9 @@ struct PlantEntry {
   /// Version `version`, or null when there is none.
   std::shared_ptr<const PlantVersion> version(int version) const;
 };
+
+/// Throws InvalidInput (field "") when `entry` is a MIMO plant, which an axis cannot use.
+void refuse_mimo_for_axis(const PlantEntry& entry);
 
 /// Where a new plant version came from (the measurement that refined it).
 struct PlantVersionSource {
