@@ -25,7 +25,7 @@ for (const m of page.matchAll(/<!-- example: ([\w-]+) -->\n```json\n([\s\S]*?)\n
 for (const name of ['C1', 'C1-refused', 'C1-refused-response', 'C2', 'C2-objective',
   'C2-refused',
   'C2-refused-response', 'C3', 'C7', 'C7-response', 'C2-spline-auto', 'C3-spline-auto',
-  'C2-coupled', 'C3-coupled']) {
+  'C2-coupled', 'C3-coupled', 'C1-mimo', 'C2-coupled-by-id']) {
   assert.ok(examples[name], `proto/README.md has no example ${name}`);
 }
 
@@ -133,7 +133,20 @@ try {
   assert.equal(await finalStatus(coupled.body), 'succeeded');
   matches(examples['C3-coupled'], (await call('GET', `/jobs/${coupled.body.id}/result`)).body,
     'C3-coupled');
-  console.log(`proto examples: C1, C2 -> C3, C2-objective, C2-spline-auto -> C3-spline-auto, C2-coupled -> C3-coupled, C7 and both refusals as the page shows (${base})`);
+  // A stored MIMO plant used by id: the same result as the inline plant, bit for bit.
+  const mimo = await call('POST', '/plants', examples['C1-mimo']);
+  assert.equal(mimo.status, 201, JSON.stringify(mimo.body));
+  assert.equal(mimo.body.inputs, 2);
+  const byId = structuredClone(examples['C2-coupled']);
+  byId.coupled = structuredClone(examples['C2-coupled-by-id'].coupled);
+  byId.coupled[0].plant_id = mimo.body.id;
+  const stored = await call('POST', '/jobs', byId);
+  assert.equal(stored.status, 202, JSON.stringify(stored.body));
+  assert.equal(await finalStatus(stored.body), 'succeeded');
+  const inlineAxes = (await call('GET', `/jobs/${coupled.body.id}/result`)).body.axes;
+  const storedAxes = (await call('GET', `/jobs/${stored.body.id}/result`)).body.axes;
+  assert.deepEqual(storedAxes.map((a) => a.command), inlineAxes.map((a) => a.command));
+  console.log(`proto examples: C1, C2 -> C3, C2-objective, C2-spline-auto -> C3-spline-auto, C2-coupled -> C3-coupled, C1-mimo + C2-coupled-by-id, C7 and both refusals as the page shows (${base})`);
 } finally {
   server.kill('SIGTERM');
   fs.rmSync(data, { recursive: true, force: true });

@@ -16,7 +16,6 @@
 
 #include "run_program.hpp"
 
-
 namespace {
 
 namespace fs = std::filesystem;
@@ -116,6 +115,34 @@ TEST_F(IdentifyCli, InvalidFrfExitsTwoNamingTheField) {
   EXPECT_EQ(run.exit_code, 2);
   EXPECT_THAT(run.err, StartsWith("error: model.frequency_hz[5]: must be greater than"));
   EXPECT_TRUE(run.out.empty());
+}
+
+// An FRF matrix (tests/reference/mimo_frf_reference.py: the H-frame's, exact) gives the coupled
+// group's mimo_modal plant, which a coupled job then uses as printed.
+TEST_F(IdentifyCli, FrfMatrixGivesAMimoModalPlantForACoupledJob) {
+  const fs::path data(QUELL_TEST_DATA_DIR);
+  const json ref = json::parse(slurp(data.parent_path() / "reference" / "mimo_frf_reference.json"));
+  const json plant = {{"name", "hframe"}, {"model", ref.at("exact")}};
+  const Outcome run = quell({"identify", write("frf.json", plant.dump())});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const json printed = json::parse(run.out);
+  EXPECT_EQ(printed["name"], "hframe");
+  EXPECT_EQ(printed["model"]["type"], "mimo_modal");
+  ASSERT_EQ(printed["model"]["modes"].size(), 3u);
+  EXPECT_NEAR(printed["model"]["modes"][2]["frequency_hz"].get<double>(), 48.0, 48e-6);
+  EXPECT_EQ(printed["fit"]["per_channel"].size(), 4u);
+  EXPECT_LT(printed["fit"]["relative_rms_error"].get<double>(), 1e-6);
+  json job = json::parse(slurp(data / "coupled" / "hframe_job.json"));
+  job["coupled"][0]["plant"] = printed;  // "fit" rides along
+  const Outcome compensated = quell({"compensate", write("job.json", job.dump()), "--summary"});
+  EXPECT_EQ(compensated.exit_code, 0) << compensated.err;
+
+  json square = ref.at("exact");
+  square["real"][1].erase(1);
+  square["imag"][1].erase(1);
+  const Outcome refused = quell({"identify", write("bad.json", json{{"model", square}}.dump())});
+  EXPECT_EQ(refused.exit_code, 2);
+  EXPECT_THAT(refused.err, StartsWith("error: model.real[1]: has 1 inputs, 2 outputs"));
 }
 
 TEST_F(IdentifyCli, ModalPlantIsNotAMeasurement) {

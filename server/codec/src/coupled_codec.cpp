@@ -67,7 +67,7 @@ MimoPlantModel read_mimo_model(const JsonNode& model) {
 namespace {
 
 MimoPlantModel read_mimo_plant(const JsonNode& plant) {
-  plant.expect_object({"name", "model"});
+  plant.expect_object({"name", "model", "fit"});  // "fit": as quell identify prints it
   if (const auto name = plant.optional("name")) name->string(kMaxNameLength);
   return read_mimo_model(plant.required("model"));
 }
