@@ -14,6 +14,9 @@ namespace quell::codec::detail {
 /// Row-major nested arrays [[a00, a01], [a10, a11]] (plant_codec.cpp).
 Eigen::MatrixXd read_matrix(const JsonNode& node);
 
+/// The same back: row-major nested arrays (plant_codec.cpp).
+nlohmann::json matrix_to_json(const Eigen::MatrixXd& matrix);
+
 /// A "mimo_state_space" (a, b, c, d, sample_time_s) or "mimo_modal" (modes with input_shape,
 /// output_shape, output_velocity_shape?, input_velocity_shape?) model object, not validated.
 MimoPlantModel read_mimo_model(const JsonNode& model);

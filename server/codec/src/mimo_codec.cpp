@@ -16,26 +16,16 @@ namespace {
 using detail::JsonNode;
 using nlohmann::json;
 
-json matrix_json(const Eigen::MatrixXd& m) {
-  json rows = json::array();
-  for (Eigen::Index i = 0; i < m.rows(); ++i) {
-    json row = json::array();
-    for (Eigen::Index j = 0; j < m.cols(); ++j) row.push_back(m(i, j));
-    rows.push_back(std::move(row));
-  }
-  return rows;
-}
-
 json vector_json(const Eigen::VectorXd& v) {
   return json(std::vector<double>(v.data(), v.data() + v.size()));
 }
 
 json to_json(const MimoStateSpaceModel& ss) {
   json out = {{"type", "mimo_state_space"},
-              {"a", matrix_json(ss.a)},
-              {"b", matrix_json(ss.b)},
-              {"c", matrix_json(ss.c)}};
-  if (ss.d.size() > 0) out["d"] = matrix_json(ss.d);
+              {"a", detail::matrix_to_json(ss.a)},
+              {"b", detail::matrix_to_json(ss.b)},
+              {"c", detail::matrix_to_json(ss.c)}};
+  if (ss.d.size() > 0) out["d"] = detail::matrix_to_json(ss.d);
   if (ss.sample_time_s) out["sample_time_s"] = *ss.sample_time_s;
   return out;
 }

@@ -70,6 +70,16 @@ Eigen::MatrixXd detail::read_matrix(const JsonNode& node) {
   return matrix;
 }
 
+json detail::matrix_to_json(const Eigen::MatrixXd& matrix) {
+  json rows = json::array();
+  for (Eigen::Index i = 0; i < matrix.rows(); ++i) {
+    json row = json::array();
+    for (Eigen::Index j = 0; j < matrix.cols(); ++j) row.push_back(matrix(i, j));
+    rows.push_back(std::move(row));
+  }
+  return rows;
+}
+
 namespace {
 
 using detail::read_matrix;
@@ -174,15 +184,7 @@ PlantModel read_model(const JsonNode& model) {
   type_node.fail("unknown model type '" + type + "'");
 }
 
-json matrix_to_json(const Eigen::MatrixXd& matrix) {
-  json rows = json::array();
-  for (Eigen::Index i = 0; i < matrix.rows(); ++i) {
-    json row = json::array();
-    for (Eigen::Index j = 0; j < matrix.cols(); ++j) row.push_back(matrix(i, j));
-    rows.push_back(std::move(row));
-  }
-  return rows;
-}
+using detail::matrix_to_json;
 
 json roots_to_json(const std::vector<std::complex<double>>& roots) {
   json pairs = json::array();
