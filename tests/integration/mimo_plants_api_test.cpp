@@ -117,11 +117,41 @@ TEST_F(MimoPlantsApiTest, IdentifiedPlantStoredAndUsedByIdMatchesTheInlineJob) {
   const auto stored = server.get("/api/v1/plants/" + id);
   ASSERT_EQ(stored.status, 200) << stored.body;
   EXPECT_EQ(json::parse(stored.body).at("inputs"), 2);
+  // The job's record (its body pins plant_version 1 and keeps a copy of the plant) is read back.
+  const auto before = server.get("/api/v1/jobs/" + by_id_result.at("job_id").get<std::string>());
+  ASSERT_EQ(before.status, 200) << before.body;
+  EXPECT_EQ(json::parse(before.body).at("status"), "succeeded");
   json by_id = hframe_job();
   by_id["coupled"][0] = {{"axes", {"x", "y"}}, {"plant_id", id}};
   const json again = result_of(server, by_id);
   for (std::size_t a = 0; a < 2; ++a)
     EXPECT_EQ(again["axes"][a]["control_points"], by_id_result["axes"][a]["control_points"]);
+}
+
+// A job queued by plant_id runs after a restart from its record's copy, even with the stored
+// plant deleted in between (job_record.cpp's MIMO resolver).
+TEST_F(MimoPlantsApiTest, QueuedJobRunsFromItsRecordsCopyAfterARestart) {
+  const fs::path data = dir_.path() / "data";
+  std::string job_id;
+  {
+    ServerProcess server(data, {"--workers", "0"});  // accepts, runs nothing
+    ASSERT_TRUE(server.started()) << server.banner();
+    const auto created = server.post("/api/v1/plants", hframe_job()["coupled"][0]["plant"].dump());
+    ASSERT_EQ(created.status, 201) << created.body;
+    const std::string id = json::parse(created.body).at("id");
+    json by_id = hframe_job();
+    by_id["coupled"][0] = {{"axes", {"x", "y"}}, {"plant_id", id}};
+    const auto accepted = server.post("/api/v1/jobs", by_id.dump());
+    ASSERT_EQ(accepted.status, 202) << accepted.body;
+    job_id = json::parse(accepted.body).at("id");
+    ASSERT_EQ(server.del("/api/v1/plants/" + id).status, 204);
+  }
+  ServerProcess server(data);
+  ASSERT_TRUE(server.started()) << server.banner();
+  ASSERT_EQ(server.wait_for_job(job_id).value("status", ""), "succeeded");
+  const json result = json::parse(server.get("/api/v1/jobs/" + job_id + "/result").body);
+  const json inline_result = result_of(server, hframe_job());
+  EXPECT_EQ(result.at("axes"), inline_result.at("axes"));
 }
 
 TEST_F(MimoPlantsApiTest, StoredStateSpacePlantAndItsRefusals) {

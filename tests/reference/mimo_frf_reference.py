@@ -17,7 +17,8 @@ Bound on the identified frequencies from the noisy data: the Cramer-Rao bound of
 the relative noise above (weighted residuals (H_fit - H) / |H| have std 0.01 / sqrt 2 per real
 part): std(f_k) = sqrt(g^T F^-1 g), F = J^T J / s^2.  The C++ fit (vector fitting with weights
 from the noisy data, residues then truncated to rank 1) is not an efficient estimator, so the
-bound is 10 std(f_k), relative to f_k (a wrong or swapped pole misses it by orders).
+bound is 5 std(f_k), relative to f_k (a wrong or swapped pole misses it by orders; the
+fit comes out at about 1 std).
 """
 import json
 import pathlib
@@ -98,7 +99,7 @@ out = {
     "true_damping_ratio": true_damping,
     "noise_relative": 0.01,
     "cramer_rao_frequency_std_hz": frequency_std,
-    "noisy_frequency_bound_relative": [10 * sd / f for sd, f in zip(frequency_std, true_frequency)],
+    "noisy_frequency_bound_relative": [5 * sd / f for sd, f in zip(frequency_std, true_frequency)],
 }
 path = ROOT / "tests/reference/mimo_frf_reference.json"
 path.write_text(json.dumps(out) + "\n")
