@@ -9,6 +9,7 @@
 #include "quell/codec/frf_codec.hpp"
 #include "quell/codec/json_codec.hpp"
 #include "quell/codec/limits.hpp"
+#include "quell/codec/mimo_codec.hpp"
 #include "quell/error.hpp"
 
 namespace quell::codec {
@@ -67,6 +68,16 @@ Eigen::MatrixXd detail::read_matrix(const JsonNode& node) {
     }
   }
   return matrix;
+}
+
+json detail::matrix_to_json(const Eigen::MatrixXd& matrix) {
+  json rows = json::array();
+  for (Eigen::Index i = 0; i < matrix.rows(); ++i) {
+    json row = json::array();
+    for (Eigen::Index j = 0; j < matrix.cols(); ++j) row.push_back(matrix(i, j));
+    rows.push_back(std::move(row));
+  }
+  return rows;
 }
 
 namespace {
@@ -173,15 +184,7 @@ PlantModel read_model(const JsonNode& model) {
   type_node.fail("unknown model type '" + type + "'");
 }
 
-json matrix_to_json(const Eigen::MatrixXd& matrix) {
-  json rows = json::array();
-  for (Eigen::Index i = 0; i < matrix.rows(); ++i) {
-    json row = json::array();
-    for (Eigen::Index j = 0; j < matrix.cols(); ++j) row.push_back(matrix(i, j));
-    rows.push_back(std::move(row));
-  }
-  return rows;
-}
+using detail::matrix_to_json;
 
 json roots_to_json(const std::vector<std::complex<double>>& roots) {
   json pairs = json::array();
@@ -257,7 +260,8 @@ PlantRecord plant_from_json(const json& plant) {
 json plant_to_json(const PlantRecord& plant) {
   json object = json::object();
   if (!plant.name.empty()) object["name"] = plant.name;
-  object["model"] = plant_model_to_json(plant.model);
+  object["model"] =
+      plant.mimo ? mimo_plant_model_to_json(*plant.mimo) : plant_model_to_json(plant.model);
   return object;
 }
 
