@@ -10,6 +10,7 @@
 #include "job_spline.hpp"
 #include "limits_ipm.hpp"
 #include "objective_inf.hpp"
+#include "qp_status.hpp"
 #include "quell/baselines.hpp"
 #include "quell/error.hpp"
 #include "quell/filter.hpp"
@@ -131,22 +132,6 @@ struct AxisSolve {
   std::string message;
   int iterations = 0;
 };
-
-SolverStatus to_solver_status(QpStatus s) {
-  switch (s) {
-    case QpStatus::kOptimal:
-      return SolverStatus::kOptimal;
-    case QpStatus::kInfeasible:
-      return SolverStatus::kInfeasible;
-    case QpStatus::kMaxIterations:
-      return SolverStatus::kMaxIterations;
-    case QpStatus::kIllConditioned:
-      return SolverStatus::kIllConditioned;
-    case QpStatus::kCancelled:
-      return SolverStatus::kCancelled;
-  }
-  return SolverStatus::kIllConditioned;
-}
 
 /// The normal equations of the axis; with a LearningStep, those of
 /// ||N~ (p - p_k) - L e_k||^2 + lambda s ||p - p_k||^2 (deviation form, p_k' = p_k - u0): the
@@ -465,7 +450,7 @@ AxisSolve solve_axis(const CompensationJob& job, const AxisJob& axis, std::size_
       qp = solve_qp(ne, eq, limits, {.keep_going = [&] { return !progress || progress(0.0); }});
     }
     out.iterations = qp.iterations;
-    out.status = to_solver_status(qp.status);
+    out.status = detail::to_solver_status(qp.status);
     if (qp.status != QpStatus::kOptimal) {
       out.message = qp.message;
       return out;

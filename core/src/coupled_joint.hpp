@@ -17,6 +17,7 @@
 #include "quell/metrics.hpp"
 #include "quell/mimo.hpp"
 #include "quell/qp.hpp"
+#include "qp_status.hpp"
 
 namespace quell::detail {
 
@@ -118,23 +119,7 @@ struct JointSolution {
 /// prevented is reported, never passed on.
 inline void take_qp_result(const QpResult& qp, const JointLimits& limits, JointSolution& out) {
   out.iterations += qp.iterations;
-  switch (qp.status) {
-    case QpStatus::kOptimal:
-      out.status = SolverStatus::kOptimal;
-      break;
-    case QpStatus::kInfeasible:
-      out.status = SolverStatus::kInfeasible;
-      break;
-    case QpStatus::kMaxIterations:
-      out.status = SolverStatus::kMaxIterations;
-      break;
-    case QpStatus::kIllConditioned:
-      out.status = SolverStatus::kIllConditioned;
-      break;
-    case QpStatus::kCancelled:
-      out.status = SolverStatus::kCancelled;
-      break;
-  }
+  out.status = detail::to_solver_status(qp.status);
   if (qp.status != QpStatus::kOptimal) {
     out.message = qp.message;
     return;
