@@ -4,6 +4,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "coupled_data.hpp"
 #include "json_schema.hpp"
 #include "server_process.hpp"
 
@@ -14,13 +15,8 @@ using nlohmann::json;
 using ::testing::HasSubstr;
 using ::testing::IsEmpty;
 
-json hframe_job() {
-  return json::parse(read_text(kSharedTestData / "coupled" / "hframe_job.json"));
-}
-
 json reference() {
-  return json::parse(
-      read_text(kSharedTestData.parent_path() / "reference" / "coupled_reference.json"));
+  return reference_json("coupled_reference.json");
 }
 
 double max_rel_diff(const json& got, const json& want) {
@@ -128,8 +124,7 @@ TEST_F(CoupledApiTest, CouplingPlotIsTheResultsCrossCouplingSeries) {
 TEST_F(CoupledApiTest, LimitedLookaheadMatchesTheWindowedReference) {
   ServerProcess server(dir_.path() / "data");
   ASSERT_TRUE(server.started()) << server.banner();
-  const json ref = json::parse(
-      read_text(kSharedTestData.parent_path() / "reference" / "coupled_limited_reference.json"));
+  const json ref = reference_json("coupled_limited_reference.json");
   const json& c = ref.at("cases")[0];
   json job = hframe_job();
   job["lookahead"] = {{"mode", "limited"},

@@ -4,6 +4,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "coupled_data.hpp"
 #include "json_schema.hpp"
 #include "server_process.hpp"
 
@@ -14,18 +15,12 @@ using nlohmann::json;
 using ::testing::HasSubstr;
 using ::testing::IsEmpty;
 
-json hframe_job() {
-  return json::parse(read_text(kSharedTestData / "coupled" / "hframe_job.json"));
-}
-
 json frf_reference() {
-  return json::parse(
-      read_text(kSharedTestData.parent_path() / "reference" / "mimo_frf_reference.json"));
+  return reference_json("mimo_frf_reference.json");
 }
 
 json coupled_reference() {
-  return json::parse(
-      read_text(kSharedTestData.parent_path() / "reference" / "coupled_reference.json"));
+  return reference_json("coupled_reference.json");
 }
 
 json schema(const std::string& name) {
