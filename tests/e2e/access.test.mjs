@@ -7,12 +7,12 @@
 // (sessionStorage: a new tab asks again, localStorage holds nothing), shows the tenant in the
 // header, lists only that tenant's jobs, and downloads a result link with the token.
 
-import { test, before, after, afterEach } from 'node:test';
+import { test } from 'node:test';
 import assert from 'node:assert/strict';
 import fs from 'node:fs';
 import os from 'node:os';
 import path from 'node:path';
-import { repo, startHarness, waitForJob } from './harness.mjs';
+import { repo, startHarness, useHarness, waitForJob } from './harness.mjs';
 
 const CAM = 'cam-token-0123456789';
 const OPS = 'ops-token-0123456789';
@@ -24,7 +24,8 @@ let opsJob = null;
 // The browser logs each refused request as a console error; those 401s are the point here.
 const refused = (text) => /status of 401/.test(text);
 
-before(async () => {
+// The harness with two tenants, each with a job of its own.
+async function start() {
   tokensDir = fs.mkdtempSync(path.join(os.tmpdir(), 'quell-e2e-tokens-'));
   const tokens = path.join(tokensDir, 'tokens.json');
   fs.writeFileSync(tokens, JSON.stringify({
@@ -34,28 +35,27 @@ before(async () => {
     ],
   }));
   H = await startHarness({ serveArgs: ['--tokens', tokens], token: OPS });
-  const job = fs.readFileSync(path.join(repo, 'tests/data/seed_butterfly_job.json'), 'utf8');
-  const post = async (token) => {
-    const response = await fetch(`${H.base}/api/v1/jobs`, {
-      method: 'POST', body: job, headers: { 'Content-Type': 'application/json', Authorization: `Bearer ${token}` },
-    });
-    const text = await response.text();
-    assert.equal(response.status, 202, text);
-    return JSON.parse(text).id;
-  };
-  camJob = await post(CAM);
-  opsJob = await post(OPS);
-  await waitForJob(H.api, camJob);
-});
+  try {
+    const job = fs.readFileSync(path.join(repo, 'tests/data/seed_butterfly_job.json'), 'utf8');
+    const post = async (token) => {
+      const response = await fetch(`${H.base}/api/v1/jobs`, {
+        method: 'POST', body: job, headers: { 'Content-Type': 'application/json', Authorization: `Bearer ${token}` },
+      });
+      const text = await response.text();
+      assert.equal(response.status, 202, text);
+      return JSON.parse(text).id;
+    };
+    camJob = await post(CAM);
+    opsJob = await post(OPS);
+    await waitForJob(H.api, camJob);
+  } catch (error) {
+    await H.stop();  // useHarness stops only what start returned
+    throw error;
+  }
+  return H;
+}
 
-afterEach(() => {
-  H.allowed.length = 0;
-  const found = H.problems.splice(0);
-  assert.deepEqual(found, [], `browser problems:\n${found.join('\n')}`);
-});
-
-after(async () => {
-  if (H) await H.stop();
+useHarness(start, () => {
   if (tokensDir) fs.rmSync(tokensDir, { recursive: true, force: true });
 });
 

@@ -8,11 +8,11 @@
 // the numbers of the C3 result read from the REST API, and the cross-coupling matrix with the
 // RMS and max of each off-diagonal term computed here from the C3 series.
 
-import { test, before, after, afterEach } from 'node:test';
+import { test } from 'node:test';
 import assert from 'node:assert/strict';
 import fs from 'node:fs';
 import path from 'node:path';
-import { repo, artifacts, startHarness, waitForJob, plotStats } from './harness.mjs';
+import { repo, artifacts, startHarness, useHarness, waitForJob, plotStats } from './harness.mjs';
 
 let H = null;
 let jobId = null;
@@ -28,19 +28,7 @@ const shownMicrons = (text) => {
 };
 const close = (shown, exact, what) => assert.ok(Math.abs(shown - exact) <= 5e-4 * Math.abs(exact), `${what}: shown ${shown}, expected ${exact}`);
 
-before(async () => {
-  H = await startHarness();
-});
-
-afterEach(() => {
-  H.allowed.length = 0;
-  const found = H.problems.splice(0);
-  assert.deepEqual(found, [], `browser problems:\n${found.join('\n')}`);
-});
-
-after(async () => {
-  if (H) await H.stop();
-});
+useHarness(async () => (H = await startHarness()));
 
 test('the coupled example is the H-frame job of tests/data/coupled, submitted from the form', async () => {
   await H.page.goto(`${H.base}/#/new`);

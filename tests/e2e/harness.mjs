@@ -5,6 +5,7 @@
 
 import assert from 'node:assert/strict';
 import { spawn } from 'node:child_process';
+import { before, after, afterEach } from 'node:test';
 import { createRequire } from 'node:module';
 import fs from 'node:fs';
 import os from 'node:os';
@@ -110,6 +111,23 @@ export async function startHarness({ serveArgs = [], token = '' } = {}) {
 }
 
 // Polls GET /jobs/ID until the job has finished; returns its status view.
+// The node:test hooks every browser test file needs: `start` (default startHarness()) gives
+// the harness before the tests; after each test no browser problem may be left (and the
+// expected console errors are forgotten); after all the harness stops, then `cleanup` runs.
+export function useHarness(start = () => startHarness(), cleanup = () => {}) {
+  let harness = null;
+  before(async () => { harness = await start(); });
+  afterEach(() => {
+    harness.allowed.length = 0;
+    const found = harness.problems.splice(0);
+    assert.deepEqual(found, [], `browser problems:\n${found.join('\n')}`);
+  });
+  after(async () => {
+    if (harness) await harness.stop();
+    await cleanup();
+  });
+}
+
 export async function waitForJob(api, id, timeoutMs = 90000) {
   const until = Date.now() + timeoutMs;
   for (;;) {

@@ -13,11 +13,11 @@
 // The test fails on a browser console error (except the expected 400 of the bad upload), a page
 // error, or a request to a host other than 127.0.0.1.
 
-import { test, before, after, afterEach } from 'node:test';
+import { test } from 'node:test';
 import assert from 'node:assert/strict';
 import fs from 'node:fs';
 import path from 'node:path';
-import { repo, startHarness, waitForJob, plotStats } from './harness.mjs';
+import { repo, startHarness, useHarness, waitForJob, plotStats } from './harness.mjs';
 
 const GAIN_ERROR = 0.002;  // the machine's static gain relative to the model's, minus 1
 const DELAY = 2;           // samples
@@ -27,19 +27,7 @@ const RIPPLE_HZ = 113;
 let H = null;
 const ids = {};            // job1, job2, job3, m1, m2: what the steps create, for the later steps
 
-before(async () => {
-  H = await startHarness();
-});
-
-afterEach(() => {
-  H.allowed.length = 0;
-  const found = H.problems.splice(0);
-  assert.deepEqual(found, [], `browser problems:\n${found.join('\n')}`);
-});
-
-after(async () => {
-  if (H) await H.stop();
-});
+useHarness(async () => (H = await startHarness()));
 
 // The made-up machine's output for a job's predicted output p (see the file comment).
 function machine(p, ts) {

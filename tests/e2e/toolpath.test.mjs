@@ -8,27 +8,15 @@
 // machine (the form's example machine); the job page shows its layers, the feed along the path
 // and the G-code download. A bad program is refused with its line selected in the text.
 
-import { test, before, after, afterEach } from 'node:test';
+import { test } from 'node:test';
 import assert from 'node:assert/strict';
 import path from 'node:path';
-import { repo, startHarness, waitForJob, plotStats } from './harness.mjs';
+import { repo, startHarness, useHarness, waitForJob, plotStats } from './harness.mjs';
 
 let H = null;
 let jobId = null;
 
-before(async () => {
-  H = await startHarness();
-});
-
-afterEach(() => {
-  H.allowed.length = 0;
-  const found = H.problems.splice(0);
-  assert.deepEqual(found, [], `browser problems:\n${found.join('\n')}`);
-});
-
-after(async () => {
-  if (H) await H.stop();
-});
+useHarness(async () => (H = await startHarness()));
 
 test('a G-code file chosen in New job becomes a toolpath job', async () => {
   await H.page.goto(`${H.base}/#/new`);
