@@ -108,7 +108,11 @@ Commands:
                                   ~/.local/state/quell).
       --store URI                 Keep plants, jobs and results in PostgreSQL instead
                                   (postgresql://user@host:port/db; --data then holds only a
-                                  cache of results to stream).
+                                  cache of results to stream). Replicas on one database
+                                  share its job queue (server/README.md).
+      --replica-id NAME           This replica's name in job leases (default hostname-pid).
+      --lease-s S                 A claimed job's lease, renewed every third (default 10);
+                                  a dead replica's jobs run again after it.
       --workers N                 Solver threads (default: hardware threads; 0 runs no job).
       --queue-capacity N          Queued jobs before POST /jobs answers 503 (default 64).
       --tokens FILE               Tenants with tokens and scopes (read, submit, admin), JSON:
@@ -141,7 +145,7 @@ Commands:
       --dds-security DIR          DDS Security (authentication, access control, encryption)
                                   with the identity in DIR (proto/security/make_identities.sh).
       --dds-stream-timeout S      Close a stream that sent nothing for S seconds (default 10).
-      --config FILE               JSON file with the same settings (keys: listen, data, store, workers,
+      --config FILE               JSON file with the same settings (keys: listen, data, store, replica_id, lease_s, workers,
                                   queue_capacity, tokens, token_file, max_connections, tls_cert,
                                   tls_key,
                                   allow_remote_without_token,

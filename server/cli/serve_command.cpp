@@ -3,6 +3,8 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <chrono>
+#include <cmath>
 #include <cstdlib>
 #include <fstream>
 #include <map>
@@ -126,6 +128,8 @@ int run_serve(std::span<const std::string> args, std::ostream& out, std::ostream
   }
   config.data_dir = options.data_dir;
   config.store = options.store;
+  config.replica_id = options.replica_id;
+  config.lease = std::chrono::milliseconds(std::llround(options.lease_seconds * 1e3));
   config.web_root = options.web_root;
   config.workers = options.workers;
   config.queue_capacity = options.queue_capacity;

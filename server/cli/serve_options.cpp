@@ -85,6 +85,16 @@ const std::map<std::string, Setter>& setters() {
          }
          o.store = v;
        }},
+      {"replica_id",
+       [](ServeOptions& o, const std::string& n, const std::string& v) {
+         if (v.empty() || v.size() > 128) throw UsageError(n + " needs 1..128 characters");
+         o.replica_id = v;
+       }},
+      {"lease_s",
+       [](ServeOptions& o, const std::string& n, const std::string& v) {
+         o.lease_seconds = parse_seconds(n, v, 3600);
+         if (o.lease_seconds < 0.3) throw UsageError(n + " needs at least 0.3 seconds");
+       }},
       {"workers",
        [](ServeOptions& o, const std::string& n, const std::string& v) {
          o.workers = static_cast<int>(parse_integer(n, v, 0, 1024));

@@ -16,7 +16,9 @@ struct ServeOptions {
   std::filesystem::path data_dir;  ///< --data; default from the environment
   /// --store: "" keeps everything in files under --data; "postgresql://..." in that database
   std::string store;
-  int workers = 1;  ///< --workers; default: hardware threads
+  std::string replica_id;     ///< --replica-id: its name in the shared queue; "": hostname-pid
+  double lease_seconds = 10;  ///< --lease-s: a claimed job's lease (shared queue), s
+  int workers = 1;            ///< --workers; default: hardware threads
   std::size_t queue_capacity = 64;
   std::optional<std::filesystem::path> token_file;  ///< one admin tenant (access.hpp)
   std::optional<std::filesystem::path> tokens;      ///< --tokens: the tenants file

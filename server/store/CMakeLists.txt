@@ -8,6 +8,7 @@ add_library(quell_store
   src/file_store.cpp
   src/pg_connection.cpp
   src/pg_schema.cpp
+  src/postgres_queue.cpp
   src/postgres_store.cpp
   src/store.cpp)
 add_library(quell::store ALIAS quell_store)

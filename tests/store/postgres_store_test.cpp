@@ -20,15 +20,16 @@ class PostgresStoreTest : public ::testing::Test {
 TEST_F(PostgresStoreTest, CreatesItsSchemaOnceAndRefusesANewerOne) {
   backend_.open();
   backend_.open();  // a second start migrates nothing (and does not fail on existing tables)
-  // Version 1 was applied exactly once.
+  // Versions 1 and 2 (the shared queue's counters) were applied exactly once each.
   shared_cluster().exec(
-      "DO $$ BEGIN IF (SELECT count(*) FROM quell_schema_version) <> 1 OR "
-      "(SELECT max(version) FROM quell_schema_version) <> 1 THEN "
+      "DO $$ BEGIN IF (SELECT count(*) FROM quell_schema_version) <> 2 OR "
+      "(SELECT max(version) FROM quell_schema_version) <> 2 THEN "
       "RAISE EXCEPTION 'schema versions are wrong'; END IF; END $$",
       backend_.database());
-  // The columns a shared queue will use are there (server/README.md).
+  // The columns of the shared queue are there (server/README.md).
   shared_cluster().exec(
-      "SELECT state, lease_owner, lease_until, progress, cancel_requested FROM jobs",
+      "SELECT state, lease_owner, lease_until, progress, cancel_requested, started_ms, claims, "
+      "finishes FROM jobs",
       backend_.database());
   shared_cluster().exec("INSERT INTO quell_schema_version (version) VALUES (99)",
                         backend_.database());

@@ -34,6 +34,10 @@ struct JobManager::Entry {
   json annotations;   ///< job_record.hpp: series, plants, learn_from (null: none)
   std::string owner;  ///< the tenant that submitted it (access.hpp); "": admin's only
   std::shared_ptr<const codec::ToolpathJob> toolpath;  ///< a toolpath job's plan, until it ran
+  // With a shared queue:
+  int claim = 0;                        ///< the lease's claim number, while this replica runs it
+  std::atomic<bool> lease_lost{false};  ///< another replica took it: its result is discarded
+  std::int64_t queue_position = 0;      ///< among the database's queued jobs
 };
 
 namespace {
@@ -93,7 +97,11 @@ json limits_json(const Limits& limits) {
 
 JobManager::JobManager(const store::Store& store, ServiceMetrics& metrics,
                        JobManagerOptions options, SolveFunction solve)
-    : store_(store), metrics_(metrics), options_(options), solve_(std::move(solve)) {}
+    : store_(store),
+      metrics_(metrics),
+      options_(options),
+      solve_(std::move(solve)),
+      shared_(store.shared_queue()) {}
 
 JobManager::~JobManager() {
   {
@@ -105,29 +113,55 @@ JobManager::~JobManager() {
   for (std::thread& worker : workers_) {
     if (worker.joinable()) worker.join();
   }
+  {
+    const std::lock_guard lock(mutex_);
+    keeper_stop_ = true;
+  }
+  keeper_wake_.notify_all();
+  if (keeper_.joinable()) keeper_.join();
+}
+
+std::shared_ptr<JobManager::Entry> JobManager::entry_from_outcome(const json& stored) const {
+  auto entry = std::make_shared<Entry>();
+  entry->id = stored.at("id").get<std::string>();
+  entry->created_ms = stored.value("created_ms", std::int64_t{0});
+  entry->status = codec::enum_from_string<JobStatus>(stored.at("status").get<std::string>())
+                      .value_or(JobStatus::kFailed);
+  entry->has_result = stored.value("result_available", false);
+  entry->progress = stored.value("progress", 1.0);
+  entry->outcome = stored;
+  entry->owner = stored.value("owner", std::string());
+  entry->result_checksum = stored.value("result_checksum", std::string());
+  entry->served_checksum = stored.value("served_checksum", std::string());
+  entry->stored_bytes = store_.finished_bytes(entry->id);
+  entry->finished_ms = stored.value("finished_ms", entry->created_ms);
+  for (const char* internal :
+       {"created_ms", "finished_ms", "result_bytes", "result_checksum", "served_checksum"})
+    entry->outcome.erase(internal);
+  return entry;
+}
+
+std::shared_ptr<JobManager::Entry> JobManager::entry_from_record(const json& record) const {
+  auto entry = std::make_shared<Entry>();
+  entry->id = record.value("id", std::string());
+  entry->created_ms = record.value("created_ms", std::int64_t{0});
+  entry->annotations = record.value("annotations", json());
+  entry->owner = record.value("owner", std::string());
+  auto job = std::make_shared<CompensationJob>(job_from_record(record));
+  entry->toolpath = toolpath_from_record(record);
+  for (const AxisJob& axis : job->axes) entry->axis_names.push_back(axis.name);
+  entry->job = std::move(job);
+  return entry;
 }
 
 void JobManager::restore(const std::vector<json>& outcomes, const std::vector<json>& pending,
                          std::vector<std::string>& warnings) {
   const std::lock_guard lock(mutex_);
+  // Finished jobs whose outcome went with a damaged result run again, as with files.
+  if (shared_) shared_->requeue_orphans();
   for (const json& stored : outcomes) {
     try {
-      auto entry = std::make_shared<Entry>();
-      entry->id = stored.at("id").get<std::string>();
-      entry->created_ms = stored.value("created_ms", std::int64_t{0});
-      entry->status = codec::enum_from_string<JobStatus>(stored.at("status").get<std::string>())
-                          .value_or(JobStatus::kFailed);
-      entry->has_result = stored.value("result_available", false);
-      entry->progress = stored.value("progress", 1.0);
-      entry->outcome = stored;
-      entry->owner = stored.value("owner", std::string());
-      entry->result_checksum = stored.value("result_checksum", std::string());
-      entry->served_checksum = stored.value("served_checksum", std::string());
-      entry->stored_bytes = store_.finished_bytes(entry->id);
-      entry->finished_ms = stored.value("finished_ms", entry->created_ms);
-      for (const char* internal :
-           {"created_ms", "finished_ms", "result_bytes", "result_checksum", "served_checksum"})
-        entry->outcome.erase(internal);
+      auto entry = entry_from_outcome(stored);
       entry->sequence = ++sequence_;
       entries_[entry->id] = std::move(entry);
     } catch (const std::exception& error) {
@@ -140,6 +174,21 @@ void JobManager::restore(const std::vector<json>& outcomes, const std::vector<js
     return a->value("created_ms", std::int64_t{0}) < b->value("created_ms", std::int64_t{0});
   });
   for (const json* record : ordered) {
+    if (shared_) {
+      // The database queues it; any replica may run it. A record that does not decode is
+      // finished as failed by the replica that claims it.
+      try {
+        auto entry = entry_from_record(*record);
+        entry->sequence = ++sequence_;
+        entries_[entry->id] = std::move(entry);
+        warnings.push_back("re-queued job " + record->value("id", std::string()) +
+                           " (unfinished in the shared queue)");
+      } catch (const std::exception& error) {
+        warnings.push_back("job " + record->value("id", std::string()) +
+                           " does not decode: " + error.what());
+      }
+      continue;
+    }
     auto entry = std::make_shared<Entry>();
     entry->id = record->value("id", std::string());
     entry->created_ms = record->value("created_ms", std::int64_t{0});
@@ -189,7 +238,10 @@ void JobManager::restore(const std::vector<json>& outcomes, const std::vector<js
 }
 
 void JobManager::start() {
-  for (int i = 0; i < options_.workers; ++i) workers_.emplace_back([this] { worker_loop(); });
+  for (int i = 0; i < options_.workers; ++i) {
+    workers_.emplace_back([this] { shared_ ? shared_worker_loop() : worker_loop(); });
+  }
+  if (shared_) keeper_ = std::thread([this] { keep_leases(); });
 }
 
 void JobManager::enqueue_locked(std::shared_ptr<Entry> entry) {
@@ -237,8 +289,14 @@ SubmitOutcome JobManager::submit(const json& body, const json& plants, Compensat
   record["job"] = body;
   record["plants"] = plants;
   record["annotations"] = std::move(annotations);
+  bool accepted = true;
   try {
-    store_.put_job(entry->id, record);  // durable before the client hears "accepted"
+    // Durable before the client hears "accepted"; with a shared queue, a queued row.
+    if (shared_) {
+      accepted = shared_->enqueue(entry->id, record, options_.queue_capacity);
+    } else {
+      store_.put_job(entry->id, record);
+    }
   } catch (...) {
     lock.lock();
     --reserved_;
@@ -246,7 +304,15 @@ SubmitOutcome JobManager::submit(const json& body, const json& plants, Compensat
   }
   lock.lock();
   --reserved_;
+  if (!accepted) {
+    return {.kind = SubmitOutcome::Kind::kQueueFull, .retry_after_s = retry_after_locked()};
+  }
   entries_[entry->id] = entry;
+  if (shared_) {
+    wake_ = true;
+    work_ready_.notify_one();
+    return {.kind = SubmitOutcome::Kind::kAccepted, .id = entry->id, .view = view_locked(*entry)};
+  }
   enqueue_locked(entry);
   return {.kind = SubmitOutcome::Kind::kAccepted, .id = entry->id, .view = view_locked(*entry)};
 }
@@ -276,7 +342,7 @@ void JobManager::worker_loop() {
 void JobManager::run(const std::shared_ptr<Entry>& entry) {
   const ProgressFunction progress = [this, entry](double fraction_done) {
     entry->progress = std::clamp(fraction_done, 0.0, 1.0);
-    return !entry->cancel_requested && !abandon_;
+    return !entry->cancel_requested && !entry->lease_lost && !abandon_;
   };
   const auto start = std::chrono::steady_clock::now();
   std::optional<CompensationResult> result;
@@ -295,6 +361,10 @@ void JobManager::run(const std::shared_ptr<Entry>& entry) {
   }
   // Stopped for a shutdown past its grace period: no outcome, so the next start re-runs it.
   if (abandon_) return;
+  if (entry->lease_lost) {
+    log_line("warning", {{"event", "lease_lost"}, {"job", entry->id}, {"result", "discarded"}});
+    return;
+  }
 
   json outcome = {{"id", entry->id},
                   {"created_at", iso8601_utc(entry->created_ms)},
@@ -352,37 +422,7 @@ void JobManager::finish(const std::shared_ptr<Entry>& entry, JobStatus status, j
   // ~35 ms each on the test VM, before the status changes). Until then the job is running.
   std::string checksum;
   std::string served_checksum;
-  try {
-    // What GET /result streams from disk; one string at a time, never beside the full one.
-    if (result) served_checksum = store_.put_served_result(entry->id, served_result_text(*result));
-    stored["served_checksum"] = served_checksum;
-    checksum = store_.put_finished(entry->id,
-                                   result ? std::optional<std::string>(result->dump(
-                                                -1, ' ', false, json::error_handler_t::replace))
-                                          : std::nullopt,
-                                   stored);
-  } catch (const store::StorageError& error) {
-    log_line("error", {{"event", "store_failed"}, {"job", entry->id}, {"message", error.what()}});
-    // Not kept: a result that is not on disk would vanish with the process. The job says so;
-    // if even this outcome cannot be written, the job record is still unfinished on disk and
-    // the next start runs it again (and says so in its log and /health).
-    status = JobStatus::kFailed;
-    result.reset();
-    outcome["status"] = status_name(status);
-    outcome["result_available"] = false;
-    outcome.erase("solver");
-    outcome["error"] = {{"code", "storage_error"},
-                        {"message", "the result could not be stored (" + error.reason() +
-                                        "); it was not kept: resubmit the job"}};
-    stored = outcome;
-    stored["created_ms"] = entry->created_ms;
-    stored["finished_ms"] = finished_ms;
-    try {
-      store_.put_finished(entry->id, std::nullopt, stored);
-    } catch (const store::StorageError& again) {
-      log_line("error", {{"event", "store_failed"}, {"job", entry->id}, {"message", again.what()}});
-    }
-  }
+  if (!store_finished(*entry, status, outcome, stored, result, checksum, served_checksum)) return;
   {
     const std::lock_guard lock(mutex_);
     entry->status = status;
@@ -405,7 +445,258 @@ void JobManager::finish(const std::shared_ptr<Entry>& entry, JobStatus status, j
   enforce_retention();
 }
 
+bool JobManager::store_finished(const Entry& entry, JobStatus& status, json& outcome, json& stored,
+                                std::shared_ptr<const json>& result, std::string& checksum,
+                                std::string& served_checksum) {
+  // false: another replica holds the lease now; nothing was written.
+  const auto write = [&]() {
+    const auto full = [&] {
+      return result ? std::optional<std::string>(
+                          result->dump(-1, ' ', false, json::error_handler_t::replace))
+                    : std::nullopt;
+    };
+    if (shared_) {
+      // One transaction under the lease: the served and the full text are in memory together
+      // (the served one is the smaller: it lacks two series of each axis).
+      const auto sums = shared_->finish(
+          entry.id, options_.replica_id, entry.claim,
+          result ? std::optional<std::string>(served_result_text(*result)) : std::nullopt, full(),
+          stored, status_name(status));
+      if (!sums) return false;
+      checksum = sums->result;
+      served_checksum = sums->served;
+      return true;
+    }
+    // What GET /result streams from disk; one string at a time, never beside the full one.
+    if (result) served_checksum = store_.put_served_result(entry.id, served_result_text(*result));
+    stored["served_checksum"] = served_checksum;
+    checksum = store_.put_finished(entry.id, full(), stored);
+    return true;
+  };
+  const auto lost = [&] {
+    log_line("warning", {{"event", "lease_lost"}, {"job", entry.id}, {"result", "discarded"}});
+    return false;
+  };
+  try {
+    return write() || lost();
+  } catch (const store::StorageError& error) {
+    log_line("error", {{"event", "store_failed"}, {"job", entry.id}, {"message", error.what()}});
+    // A database out of reach: the lease runs out and a replica runs the job again.
+    if (shared_ && error.unreachable()) return false;
+    // Not kept: a result that is not on disk would vanish with the process. The job says so;
+    // if even this outcome cannot be written, the job record is still unfinished on disk and
+    // the next start runs it again (and says so in its log and /health).
+    const json finished_ms = stored.at("finished_ms");
+    status = JobStatus::kFailed;
+    result.reset();
+    outcome["status"] = status_name(status);
+    outcome["result_available"] = false;
+    outcome.erase("solver");
+    outcome["error"] = {{"code", "storage_error"},
+                        {"message", "the result could not be stored (" + error.reason() +
+                                        "); it was not kept: resubmit the job"}};
+    stored = outcome;
+    stored["created_ms"] = entry.created_ms;
+    stored["finished_ms"] = finished_ms;
+    try {
+      return write() || lost();
+    } catch (const store::StorageError& again) {
+      log_line("error", {{"event", "store_failed"}, {"job", entry.id}, {"message", again.what()}});
+      return !shared_;
+    }
+  }
+}
+
+void JobManager::shared_worker_loop() {
+  // Claims are polled: another replica's submit wakes no one here.
+  constexpr auto kPoll = std::chrono::milliseconds(200);
+  for (;;) {
+    {
+      const std::lock_guard lock(mutex_);
+      if (stopping_) return;  // queued jobs stay in the database for any replica
+    }
+    std::optional<store::ClaimedJob> claimed;
+    try {
+      claimed = shared_->claim(options_.replica_id, options_.lease);
+    } catch (const std::exception& error) {
+      log_line("error", {{"event", "claim_failed"}, {"message", error.what()}});
+      std::unique_lock lock(mutex_);
+      work_ready_.wait_for(lock, std::chrono::seconds(1), [this] { return stopping_; });
+      continue;
+    }
+    if (!claimed) {
+      std::unique_lock lock(mutex_);
+      work_ready_.wait_for(lock, kPoll, [this] { return stopping_ || wake_; });
+      wake_ = false;
+      continue;
+    }
+    const std::shared_ptr<Entry> entry = adopt(*claimed);
+    if (!entry) continue;
+    {
+      const std::lock_guard lock(mutex_);
+      ++running_;
+    }
+    run(entry);
+    {
+      const std::lock_guard lock(mutex_);
+      --running_;
+      leased_.erase(std::remove(leased_.begin(), leased_.end(), entry), leased_.end());
+    }
+    became_idle_.notify_all();
+  }
+}
+
+std::shared_ptr<JobManager::Entry> JobManager::adopt(const store::ClaimedJob& claimed) {
+  std::shared_ptr<Entry> entry;
+  try {
+    entry = entry_from_record(claimed.record);
+  } catch (const std::exception& error) {
+    // Never dropped silently: it becomes a failed job that says why.
+    entry = std::make_shared<Entry>();
+    entry->id = claimed.record.value("id", std::string());
+    entry->created_ms = claimed.record.value("created_ms", std::int64_t{0});
+    entry->owner = claimed.record.value("owner", std::string());
+    entry->claim = claimed.claim;
+    json outcome = {
+        {"id", entry->id},
+        {"progress", 0.0},
+        {"created_at", iso8601_utc(entry->created_ms)},
+        {"finished_at", iso8601_utc(now_unix_ms())},
+        {"axes", json::array()},
+        {"series_id", entry->id},
+        {"iteration", 0},
+        {"error",
+         {{"code", "requeue_failed"},
+          {"message", std::string("the stored job does not decode: ") + error.what()}}}};
+    {
+      const std::lock_guard lock(mutex_);
+      entry->sequence = ++sequence_;
+      entries_[entry->id] = entry;
+    }
+    finish(entry, JobStatus::kFailed, std::move(outcome), nullptr);
+    return nullptr;
+  }
+  entry->claim = claimed.claim;
+  entry->status = JobStatus::kRunning;
+  entry->started_ms = claimed.started_ms;
+  entry->cancel_requested = claimed.cancel_requested;
+  const std::lock_guard lock(mutex_);
+  const auto known = entries_.find(entry->id);
+  entry->sequence = known != entries_.end() ? known->second->sequence : ++sequence_;
+  entries_[entry->id] = entry;
+  leased_.push_back(entry);
+  return entry;
+}
+
+void JobManager::keep_leases() {
+  const auto every = std::max(options_.lease / 3, std::chrono::milliseconds(50));
+  std::unique_lock lock(mutex_);
+  for (;;) {
+    keeper_wake_.wait_for(lock, every, [this] { return keeper_stop_; });
+    if (keeper_stop_) return;
+    const std::vector<std::shared_ptr<Entry>> leased = leased_;
+    lock.unlock();
+    bool reachable = true;
+    const auto failed = [&](const store::StorageError& error) {
+      if (error.unreachable()) reachable = false;
+      log_line("error", {{"event", "lease_keeping_failed"}, {"message", error.what()}});
+    };
+    for (const std::shared_ptr<Entry>& entry : leased) {
+      try {
+        const store::Renewal renewal = shared_->renew(entry->id, options_.replica_id, entry->claim,
+                                                      options_.lease, entry->progress.load());
+        if (!renewal.ours) entry->lease_lost = true;  // its solve stops at its next check
+        if (renewal.cancel_requested) entry->cancel_requested = true;
+      } catch (const store::StorageError& error) {
+        failed(error);
+      }
+    }
+    try {
+      // The reaper: any replica queues again what a dead replica held.
+      const std::vector<std::string> expired = shared_->requeue_expired();
+      if (!expired.empty()) {
+        log_line("warning", {{"event", "leases_expired"}, {"jobs", expired}});
+        work_ready_.notify_all();
+      }
+    } catch (const store::StorageError& error) {
+      failed(error);
+    }
+    store_reachable_ = reachable;
+    lock.lock();
+  }
+}
+
+void JobManager::sync(const store::QueueState& state) const {
+  std::shared_ptr<Entry> entry;
+  {
+    const std::lock_guard lock(mutex_);
+    const auto found = entries_.find(state.id);
+    if (found != entries_.end()) {
+      entry = found->second;
+      // Finished is final; a job this replica runs is known best here.
+      if (is_finished(entry->status)) return;
+      if (std::find(leased_.begin(), leased_.end(), entry) != leased_.end()) return;
+    }
+  }
+  std::shared_ptr<Entry> fresh;
+  if (state.finished()) {
+    const auto stored = shared_->load_outcome(state.id);
+    if (!stored) return;  // its outcome went with a damaged result: runs again on a start
+    fresh = entry_from_outcome(*stored);
+  } else if (!entry) {
+    const auto record = store_.load_job(state.id);
+    if (!record) return;
+    try {
+      fresh = entry_from_record(*record);
+    } catch (const std::exception&) {
+      return;  // the replica that claims it finishes it as failed
+    }
+  }
+  const std::lock_guard lock(mutex_);
+  if (fresh) {
+    const auto found = entries_.find(state.id);
+    fresh->sequence = found != entries_.end() ? found->second->sequence : ++sequence_;
+    if (found != entries_.end() && is_finished(found->second->status)) return;
+    entries_[state.id] = fresh;
+    entry = fresh;
+  }
+  if (state.finished()) return;
+  entry->status = state.state == "running" ? JobStatus::kRunning : JobStatus::kQueued;
+  entry->progress = state.progress;
+  entry->cancel_requested = state.cancel_requested;
+  entry->started_ms = state.started_ms;
+  entry->queue_position = state.queue_position;
+}
+
+void JobManager::refresh(const std::string& id) const {
+  if (!shared_) return;
+  const auto state = shared_->state(id);
+  if (state) {
+    sync(*state);
+    return;
+  }
+  const std::lock_guard lock(mutex_);
+  const auto found = entries_.find(id);
+  if (found != entries_.end() && is_finished(found->second->status)) entries_.erase(found);
+}
+
+void JobManager::refresh_all() const {
+  if (!shared_) return;
+  const std::vector<store::QueueState> states = shared_->states();
+  for (const store::QueueState& state : states) sync(state);
+  std::vector<std::string> known;
+  for (const store::QueueState& state : states) known.push_back(state.id);
+  std::sort(known.begin(), known.end());
+  const std::lock_guard lock(mutex_);
+  // Deleted through another replica (DELETE, retention).
+  std::erase_if(entries_, [&](const auto& item) {
+    return is_finished(item.second->status) &&
+           !std::binary_search(known.begin(), known.end(), item.first);
+  });
+}
+
 RemoveOutcome JobManager::remove(const std::string& id) {
+  refresh(id);
   {
     const std::lock_guard lock(mutex_);
     const auto found = entries_.find(id);
@@ -502,6 +793,8 @@ json JobManager::view_locked(const Entry& entry) const {
   if (entry.status == JobStatus::kRunning) {
     view["started_at"] = iso8601_utc(entry.started_ms);
     if (entry.cancel_requested) view["cancel_requested"] = true;
+  } else if (shared_) {
+    view["queue_position"] = entry.queue_position;
   } else {
     const auto position = std::find_if(queue_.begin(), queue_.end(),
                                        [&](const auto& queued) { return queued.get() == &entry; });
@@ -512,6 +805,7 @@ json JobManager::view_locked(const Entry& entry) const {
 }
 
 std::optional<json> JobManager::record(const std::string& id) const {
+  refresh(id);
   {
     const std::lock_guard lock(mutex_);
     if (entries_.find(id) == entries_.end()) return std::nullopt;
@@ -520,6 +814,7 @@ std::optional<json> JobManager::record(const std::string& id) const {
 }
 
 std::optional<json> JobManager::view(const std::string& id) const {
+  refresh(id);
   const std::lock_guard lock(mutex_);
   const auto found = entries_.find(id);
   if (found == entries_.end()) return std::nullopt;
@@ -527,6 +822,7 @@ std::optional<json> JobManager::view(const std::string& id) const {
 }
 
 std::optional<std::string> JobManager::owner(const std::string& id) const {
+  refresh(id);
   const std::lock_guard lock(mutex_);
   const auto found = entries_.find(id);
   if (found == entries_.end()) return std::nullopt;
@@ -534,6 +830,7 @@ std::optional<std::string> JobManager::owner(const std::string& id) const {
 }
 
 std::vector<json> JobManager::list(std::size_t limit, const Caller& caller) const {
+  refresh_all();
   const std::lock_guard lock(mutex_);
   std::vector<const Entry*> ordered;
   ordered.reserve(entries_.size());
@@ -553,7 +850,34 @@ std::vector<json> JobManager::list(std::size_t limit, const Caller& caller) cons
 
 CancelOutcome JobManager::cancel(const std::string& id) {
   std::shared_ptr<Entry> entry;
-  {
+  if (shared_) {
+    // Any replica: the flag is in the row; the replica running the job reads it when it
+    // renews its lease. A queued job is claimed here to be finished as cancelled.
+    switch (shared_->request_cancel(id)) {
+      case store::CancelState::kNotFound:
+        refresh(id);
+        return CancelOutcome::kNotFound;
+      case store::CancelState::kFinished:
+        refresh(id);
+        return CancelOutcome::kAlreadyFinished;
+      case store::CancelState::kRunning: {
+        const std::lock_guard lock(mutex_);
+        const auto found = entries_.find(id);
+        if (found != entries_.end()) found->second->cancel_requested = true;
+        return CancelOutcome::kCancelling;
+      }
+      case store::CancelState::kQueued:
+        break;
+    }
+    const auto claimed = shared_->claim(options_.replica_id, options_.lease, id);
+    if (!claimed) return CancelOutcome::kCancelling;  // a replica took it meanwhile
+    entry = adopt(*claimed);
+    if (!entry) return CancelOutcome::kAlreadyFinished;  // did not decode: finished as failed
+    {
+      const std::lock_guard lock(mutex_);
+      leased_.erase(std::remove(leased_.begin(), leased_.end(), entry), leased_.end());
+    }
+  } else {
     const std::lock_guard lock(mutex_);
     const auto found = entries_.find(id);
     if (found == entries_.end()) return CancelOutcome::kNotFound;
@@ -577,6 +901,7 @@ CancelOutcome JobManager::cancel(const std::string& id) {
 }
 
 std::optional<JobStatus> JobManager::status(const std::string& id) const {
+  refresh(id);
   const std::lock_guard lock(mutex_);
   const auto found = entries_.find(id);
   if (found == entries_.end()) return std::nullopt;
@@ -610,6 +935,7 @@ void JobManager::mark_damaged(const std::string& id, const store::DamagedFile& d
 
 std::optional<std::filesystem::path> JobManager::result_file(const std::string& id,
                                                              bool all_series) const {
+  refresh(id);
   std::string full;
   std::string served;
   bool verified = false;
@@ -641,6 +967,7 @@ std::optional<std::filesystem::path> JobManager::result_file(const std::string& 
 }
 
 std::shared_ptr<const json> JobManager::result(const std::string& id) const {
+  refresh(id);
   {
     const std::lock_guard lock(mutex_);
     const auto found = entries_.find(id);
@@ -701,6 +1028,14 @@ bool JobManager::drain(std::chrono::milliseconds grace) {
   }
   const bool idle = running_ == 0;
   lock.unlock();
+  if (!drained && shared_) {
+    // What this replica gives up goes back to the queue now, not when its lease runs out.
+    try {
+      shared_->release(options_.replica_id);
+    } catch (const store::StorageError& error) {
+      log_line("error", {{"event", "release_failed"}, {"message", error.what()}});
+    }
+  }
   if (idle) {
     for (std::thread& worker : workers_) {
       if (worker.joinable()) worker.join();

@@ -2,6 +2,9 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cstring>
+
+#include <unistd.h>
 
 #include "quell/service/log.hpp"
 #include "quell/service/target.hpp"
@@ -63,6 +66,13 @@ HttpResponse storage_refusal(const store::StorageError& error, const std::string
   return response;
 }
 
+// hostname-pid: unique among replicas on one database unless two hosts share a name.
+std::string default_replica_id() {
+  char host[256] = {};
+  if (gethostname(host, sizeof host - 1) != 0) std::strcpy(host, "quell");
+  return std::string(host) + "-" + std::to_string(getpid());
+}
+
 // One API route: its template (for metrics), and what each method does.
 struct Match {
   std::string route;
@@ -72,7 +82,10 @@ struct Match {
 }  // namespace
 
 Service::Service(ServiceConfig config, SolveFunction solve)
-    : config_(std::move(config)),
+    : config_([&] {
+        if (config.replica_id.empty()) config.replica_id = default_replica_id();
+        return std::move(config);
+      }()),
       started_(std::chrono::steady_clock::now()),
       store_(store::open_store(config_.store, config_.data_dir, config_.fsync)),
       plants_(*store_),
@@ -81,7 +94,9 @@ Service::Service(ServiceConfig config, SolveFunction solve)
             {.workers = config_.workers,
              .queue_capacity = config_.queue_capacity,
              .result_cache_entries = config_.limits.result_cache_entries,
-             .retention = config_.retention},
+             .retention = config_.retention,
+             .replica_id = config_.replica_id,
+             .lease = config_.lease},
             std::move(solve)),
       static_files_(config_.web_root) {}
 
@@ -206,7 +221,12 @@ HttpResponse Service::route(const HttpRequest& request, const Caller& caller) {
                                {"queue_depth", gauges.queue_depth},
                                {"queue_capacity", gauges.queue_capacity},
                                {"progress_reporting", core_reports_progress()},
-                               {"store_at_start", startup_}});
+                               {"store_at_start", startup_},
+                               // Which replica answered; the store as this replica last saw it.
+                               {"replica", config_.replica_id},
+                               {"store",
+                                {{"backend", config_.store.empty() ? "files" : "postgresql"},
+                                 {"reachable", jobs_.store_reachable()}}}});
   };
   auto metrics = [&] {
     HttpResponse response;

@@ -11,8 +11,8 @@ namespace {
 
 // Every stored object is a body (JSON text, deflated when large: `compressed`) with the
 // length of its text (`bytes`: sizes and retention do not depend on compression).
-// jobs carries the columns a shared queue will need (state, lease_owner, lease_until,
-// progress, cancel_requested; see server/README.md); a single replica writes only its body.
+// jobs carries the shared queue's columns (state, lease_owner, lease_until, progress,
+// cancel_requested; shared_queue.hpp, postgres_queue.cpp).
 constexpr const char* kVersion1 = R"sql(
 CREATE TABLE plants (
   id text PRIMARY KEY,
@@ -52,8 +52,17 @@ CREATE TABLE measurements (
 ALTER TABLE measurements ALTER COLUMN body SET STORAGE EXTERNAL;
 )sql";
 
+// The shared queue of replicas (shared_queue.hpp): a lease is (lease_owner, claims); `finishes`
+// counts results written (exactly one per job). Jobs that already have an outcome are finished.
+constexpr const char* kVersion2 = R"sql(
+ALTER TABLE jobs ADD COLUMN started_ms bigint,
+  ADD COLUMN claims integer NOT NULL DEFAULT 0,
+  ADD COLUMN finishes integer NOT NULL DEFAULT 0;
+UPDATE jobs SET state = 'finished' WHERE id IN (SELECT job_id FROM outcomes);
+)sql";
+
 // Index i takes the schema from version i to i + 1. Append; never edit a released one.
-constexpr std::array kMigrations{kVersion1};
+constexpr std::array kMigrations{kVersion1, kVersion2};
 
 // Any constant: the key of the advisory lock that serialises migrations ("quell").
 constexpr const char* kMigrationLock = "SELECT pg_advisory_xact_lock(1903520108)";

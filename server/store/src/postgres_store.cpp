@@ -5,6 +5,7 @@
 
 #include "checksum.hpp"
 #include "compression.hpp"
+#include "pg_body.hpp"
 #include "pg_connection.hpp"
 #include "pg_schema.hpp"
 #include "quell/store/atomic_file.hpp"
@@ -14,38 +15,13 @@ namespace {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
+using pg::checked;
 using pg::Connection;
+using pg::json_at;
 using pg::Param;
+using pg::put_body;
 using pg::Rows;
-
-// Ids are file names in the file store; the same ids only are accepted here, so that both
-// backends keep the same contract (and the result cache's file names stay safe).
-const std::string& checked(const std::string& id) {
-  if (!Store::is_safe_id(id)) throw std::invalid_argument("unsafe store id '" + id + "'");
-  return id;
-}
-
-// The text of a stored body at columns (body, compressed, bytes) from `column` on.
-std::string text_at(const Rows& rows, int row, int column) {
-  return unpack(rows.bytes(row, column), rows.boolean(row, column + 1),
-                static_cast<std::size_t>(rows.int8(row, column + 2)));
-}
-
-json json_at(const Rows& rows, int row, int column) {
-  return json::parse(text_at(rows, row, column));
-}
-
-// Runs an upsert whose last three parameters are a body: (body, compressed, bytes).
-void put_body(Connection& db, const char* sql, std::vector<Param> keys, std::string_view text) {
-  const Packed packed = pack(text);
-  static const std::string yes = "true";
-  static const std::string no = "false";
-  const std::string bytes = std::to_string(text.size());
-  keys.push_back(Param::bytes(packed.bytes));
-  keys.push_back(Param::text(packed.compressed ? yes : no));
-  keys.push_back(Param::text(bytes));
-  db.exec(sql, keys);
-}
+using pg::text_at;
 
 // Parses each row's body (from `column`) into `out`; a body that does not parse is a warning.
 void collect(const Rows& rows, int column, const char* what, std::vector<json>& out,

@@ -4,6 +4,12 @@
 // thread (never on an I/O thread), and its result and outcome are written before its status
 // says finished. Jobs still queued or running when the process stops are re-queued by
 // restore() on the next start.
+//
+// With a store that has a shared queue (store::SharedQueue: PostgreSQL, replicas), the queue
+// is the database's: submit() inserts a queued row, workers claim rows under leases that a
+// keeper thread renews (writing progress, reading cancel requests) and re-queues when another
+// replica's lease expired, finish() writes only while the lease holds. The entries here are
+// then a cache of the database, refreshed by every read (any replica serves any job).
 #pragma once
 
 #include <atomic>
@@ -30,6 +36,7 @@
 #include "quell/service/metrics.hpp"
 #include "quell/service/service_config.hpp"
 #include "quell/service/solver.hpp"
+#include "quell/store/shared_queue.hpp"
 #include "quell/store/store.hpp"
 
 namespace quell::service {
@@ -39,6 +46,11 @@ struct JobManagerOptions {
   std::size_t queue_capacity = 64;       ///< queued jobs before submit() refuses
   std::size_t result_cache_entries = 8;  ///< parsed results kept for plots and downloads
   Retention retention;                   ///< finished jobs kept (service_config.hpp)
+  /// With a shared queue (PostgreSQL): this replica's name in leases (lease_owner)
+  std::string replica_id = "local";
+  /// With a shared queue: how long a claimed job stays this replica's without a renewal
+  /// (renewed every third of it; a dead replica's jobs are queued again after it)
+  std::chrono::milliseconds lease{10'000};
 };
 
 /// What submit() did.
@@ -119,6 +131,10 @@ class JobManager {
 
   JobGauges gauges() const;
 
+  /// Whether the store answered its last round trip (the lease keeper's, with a shared
+  /// queue; always true for files).
+  bool store_reachable() const { return store_reachable_; }
+
   /// Adds a listener for every job that finishes from now on (the DDS front answers its
   /// requests this way). Listeners must be quick: they run on worker threads.
   void add_finish_listener(FinishListener listener);
@@ -132,6 +148,24 @@ class JobManager {
   struct Entry;
 
   void worker_loop();
+  // With a shared queue (see the top of this file).
+  void shared_worker_loop();
+  void keep_leases();
+  /// The entry of a job this replica just claimed (its record decoded), or nullptr when the
+  /// record does not decode (the job is then finished as failed).
+  std::shared_ptr<Entry> adopt(const store::ClaimedJob& claimed);
+  /// Brings entries_ up to date with the shared queue: one job, or all of them.
+  void refresh(const std::string& id) const;
+  void refresh_all() const;
+  void sync(const store::QueueState& state) const;
+  /// A new entry for a stored record (throws when it does not decode) or outcome.
+  std::shared_ptr<Entry> entry_from_record(const nlohmann::json& record) const;
+  std::shared_ptr<Entry> entry_from_outcome(const nlohmann::json& stored) const;
+  /// Writes the finished job: to the shared queue under its lease (false: lost, discarded),
+  /// else to the store. Sets the checksums; may turn `status` into failed (storage error).
+  bool store_finished(const Entry& entry, codec::JobStatus& status, nlohmann::json& outcome,
+                      nlohmann::json& stored, std::shared_ptr<const nlohmann::json>& result,
+                      std::string& checksum, std::string& served_checksum);
   void run(const std::shared_ptr<Entry>& entry);
   void finish(const std::shared_ptr<Entry>& entry, codec::JobStatus status, nlohmann::json outcome,
               std::shared_ptr<const nlohmann::json> result);
@@ -147,20 +181,29 @@ class JobManager {
   ServiceMetrics& metrics_;
   const JobManagerOptions options_;
   const SolveFunction solve_;
+  const store::SharedQueue* const shared_;  ///< nullptr: the queue is queue_ (files)
 
   mutable std::mutex mutex_;
   std::condition_variable work_ready_;
   std::condition_variable became_idle_;
-  std::map<std::string, std::shared_ptr<Entry>> entries_;
+  /// Every job; with a shared queue a cache of the database that reads refresh (mutable).
+  mutable std::map<std::string, std::shared_ptr<Entry>> entries_;
   std::deque<std::shared_ptr<Entry>> queue_;
   std::size_t reserved_ = 0;  ///< slots taken by submits that are writing their record
   int running_ = 0;
   bool accepting_ = true;
   bool stopping_ = false;
-  std::atomic<bool> abandon_{false};  ///< set past the shutdown grace period
-  double mean_solve_s_ = 0.05;        ///< for Retry-After; updated as jobs finish
-  std::uint64_t sequence_ = 0;        ///< orders jobs created in the same millisecond
+  std::atomic<bool> abandon_{false};    ///< set past the shutdown grace period
+  double mean_solve_s_ = 0.05;          ///< for Retry-After; updated as jobs finish
+  mutable std::uint64_t sequence_ = 0;  ///< orders jobs created in the same millisecond
   std::vector<std::thread> workers_;
+  bool wake_ = false;  ///< a job was submitted here: a worker claims without waiting
+  /// With a shared queue: jobs this replica runs under a lease, the keeper and its stop flag.
+  std::vector<std::shared_ptr<Entry>> leased_;
+  std::thread keeper_;
+  bool keeper_stop_ = false;
+  std::condition_variable keeper_wake_;
+  std::atomic<bool> store_reachable_{true};
 
   mutable std::mutex listeners_mutex_;
   std::vector<FinishListener> listeners_;

@@ -42,6 +42,10 @@ struct ServiceConfig {
   std::filesystem::path data_dir;  ///< plants, jobs, results (quell::store layout)
   /// "": the files under data_dir; "postgresql://...": that database (store::open_store)
   std::string store;
+  /// This replica's name in the shared queue's leases (--store postgresql://); "": hostname-pid
+  std::string replica_id;
+  /// How long a claimed job stays this replica's without a renewal (shared queue)
+  std::chrono::milliseconds lease{10'000};
   std::filesystem::path web_root;   ///< dashboard files served at "/"; may not exist
   int workers = 1;                  ///< solver threads; 0 accepts jobs but runs none
   std::size_t queue_capacity = 64;  ///< queued (not yet running) jobs; 503 above

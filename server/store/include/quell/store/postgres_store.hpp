@@ -10,6 +10,7 @@
 #include <memory>
 #include <string>
 
+#include "quell/store/shared_queue.hpp"
 #include "quell/store/store.hpp"
 
 namespace quell::store {
@@ -18,7 +19,7 @@ namespace pg {
 class Pool;
 }
 
-class PostgresStore final : public Store {
+class PostgresStore final : public Store, public SharedQueue {
  public:
   /// Connects to `uri` and migrates the schema; empties `cache_dir` (this process's result
   /// files). Throws StorageError (unreachable() when the server cannot be reached).
@@ -50,6 +51,28 @@ class PostgresStore final : public Store {
       const std::string& id, bool served, const std::string& expected_checksum) const override;
   std::uint64_t finished_bytes(const std::string& id) const override;
   void remove_finished(const std::string& id) const override;
+
+  // The shared queue (postgres_queue.cpp).
+  const SharedQueue* shared_queue() const override { return this; }
+  bool enqueue(const std::string& id, const nlohmann::json& record,
+               std::size_t capacity) const override;
+  std::optional<ClaimedJob> claim(const std::string& owner, std::chrono::milliseconds lease,
+                                  const std::string& only_id) const override;
+  Renewal renew(const std::string& id, const std::string& owner, int claim,
+                std::chrono::milliseconds lease, double progress) const override;
+  std::vector<std::string> requeue_expired() const override;
+  void release(const std::string& owner) const override;
+  std::vector<std::string> requeue_orphans() const override;
+  std::optional<FinishedChecksums> finish(const std::string& id, const std::string& owner,
+                                          int claim, const std::optional<std::string>& served_text,
+                                          const std::optional<std::string>& result_json,
+                                          const nlohmann::json& outcome,
+                                          const std::string& status) const override;
+  CancelState request_cancel(const std::string& id) const override;
+  std::vector<QueueState> states() const override;
+  std::optional<QueueState> state(const std::string& id) const override;
+  std::optional<nlohmann::json> load_outcome(const std::string& id) const override;
+  bool reachable() const override;
 
  private:
   /// The stored text of results row (id, kind), checked against `expected_checksum` when one is

@@ -34,6 +34,8 @@ struct LoadedState {
   int damaged_results = 0;            ///< finished jobs whose result was missing or truncated
 };
 
+class SharedQueue;  // shared_queue.hpp
+
 /// A stored object that is there but not what was written (torn, flipped, truncated).
 class DamagedFile : public std::runtime_error {
  public:
@@ -98,6 +100,10 @@ class Store {
   /// Deletes a finished job: its record first (so that a crash midway never re-runs it), then
   /// its outcome, result and measurements.
   virtual void remove_finished(const std::string& id) const = 0;
+
+  /// The job queue shared with other replicas (PostgresStore), or nullptr: jobs are queued in
+  /// this process's memory (FileStore).
+  virtual const SharedQueue* shared_queue() const { return nullptr; }
 
   /// True for ids that are safe as file names: [A-Za-z0-9_-], 1..64 characters.
   static bool is_safe_id(const std::string& id);
