@@ -5,8 +5,10 @@
 add_executable(quell_store_tests
   store_contract_test.cpp
   postgres_store_test.cpp
-  postgres_serve_test.cpp)
+  postgres_serve_test.cpp
+  replica_test.cpp)
+find_package(PostgreSQL REQUIRED)  # the replica test reads the queue's counters itself
 target_link_libraries(quell_store_tests PRIVATE quell::store quell_test_postgres quell_test_server
-  GTest::gmock GTest::gtest_main quell_warnings)
+  PostgreSQL::PostgreSQL GTest::gmock GTest::gtest_main quell_warnings)
 gtest_discover_tests(quell_store_tests DISCOVERY_TIMEOUT 30 TEST_PREFIX store.
                      PROPERTIES TIMEOUT 180)
