@@ -719,6 +719,13 @@ paths:
                       damaged_results: {type: integer}
                       requeued: {type: integer}
                       warnings: {type: integer}
+                  replica: {type: string, description: 'the replica that answered (--replica-id; default hostname-pid)'}
+                  store:
+                    type: object
+                    description: 'the store as this replica last reached it (PostgreSQL: the lease keeper''s last round trip, about every lease/3)'
+                    properties:
+                      backend: {enum: [files, postgresql]}
+                      reachable: {type: boolean}
   /whoami:
     get:
       summary: The tenant this request's token names (the dashboard shows it)

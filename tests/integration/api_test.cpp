@@ -53,6 +53,10 @@ TEST_F(ApiTest, HealthAtBothPaths) {
     EXPECT_EQ(response.status, 200) << path;
     EXPECT_EQ(body_of(response)["status"], "ok");
     EXPECT_THAT(response.header("content-type").value_or(""), HasSubstr("application/json"));
+    // Which replica answered (default hostname-pid) and the store it uses.
+    EXPECT_THAT(body_of(response)["replica"].get<std::string>(),
+                HasSubstr("-" + std::to_string(server.pid())));
+    EXPECT_EQ(body_of(response)["store"], json({{"backend", "files"}, {"reachable", true}}));
   }
 }
 
