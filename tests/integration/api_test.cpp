@@ -16,6 +16,7 @@ namespace {
 
 using nlohmann::json;
 using ::testing::HasSubstr;
+using ::testing::EndsWith;
 using ::testing::StartsWith;
 
 json body_of(const client::Response& response) {
@@ -55,7 +56,7 @@ TEST_F(ApiTest, HealthAtBothPaths) {
     EXPECT_THAT(response.header("content-type").value_or(""), HasSubstr("application/json"));
     // Which replica answered (default hostname-pid) and the store it uses.
     EXPECT_THAT(body_of(response)["replica"].get<std::string>(),
-                HasSubstr("-" + std::to_string(server.pid())));
+                EndsWith(std::to_string(server.pid())));
     EXPECT_EQ(body_of(response)["store"], json({{"backend", "files"}, {"reachable", true}}));
   }
 }

@@ -26,6 +26,11 @@ using ::testing::HasSubstr;
 using namespace std::chrono_literals;
 
 constexpr int kReplicas = 3;
+#ifdef NDEBUG
+constexpr int kJobs = 300;
+#else
+constexpr int kJobs = 60;  // the sanitizer build (debug-asan) solves ~10 times slower
+#endif
 constexpr const char* kLeaseSeconds = "3";  // renewed every second
 
 // The first column of the first row of `sql`'s answer ("" when there is none).
@@ -128,7 +133,6 @@ TEST_F(ReplicaTest, EveryJobRunsExactlyOnceThoughAReplicaIsKilledMidRun) {
     ASSERT_EQ(single.wait_for_job(id)["status"], "succeeded");
     reference = single.get("/api/v1/jobs/" + id + "/result").body;
   }
-  constexpr int kJobs = 300;
   std::vector<std::string> ids;
   for (int i = 0; i < kJobs; ++i) {  // round robin
     const auto posted = replica(i).post("/api/v1/jobs", job);
@@ -239,9 +243,9 @@ TEST_F(ReplicaTest, AnyReplicaServesAJobSubmittedOnAnother) {
 }
 
 TEST_F(ReplicaTest, DatabaseDownIs503AndNothingIsLostOnceItReturns) {
-  constexpr int kJobs = 30;
+  constexpr int kSubmitted = 30;
   const std::string job = read_text(kSharedTestData / "seed_butterfly_job_small.json");
-  for (int i = 0; i < kJobs; ++i) ASSERT_EQ(replica(i).post("/api/v1/jobs", job).status, 202);
+  for (int i = 0; i < kSubmitted; ++i) ASSERT_EQ(replica(i).post("/api/v1/jobs", job).status, 202);
   shared_cluster().stop();
   for (std::size_t r = 0; r < replicas_.size(); ++r) {
     const auto refused = replica(r).post("/api/v1/jobs", job);
@@ -256,10 +260,12 @@ TEST_F(ReplicaTest, DatabaseDownIs503AndNothingIsLostOnceItReturns) {
   std::this_thread::sleep_for(4s);  // past the leases of the jobs that were running
   shared_cluster().start();
   ASSERT_TRUE(eventually(
-      [&] { return sql_count("SELECT count(*) FROM jobs WHERE state = 'succeeded'") == kJobs; },
+      [&] {
+        return sql_count("SELECT count(*) FROM jobs WHERE state = 'succeeded'") == kSubmitted;
+      },
       60s));
   EXPECT_EQ(sql_count("SELECT count(*) FROM jobs WHERE finishes <> 1"), 0);
-  EXPECT_EQ(sql_count("SELECT count(*) FROM results WHERE kind = 'full'"), kJobs);
+  EXPECT_EQ(sql_count("SELECT count(*) FROM results WHERE kind = 'full'"), kSubmitted);
   EXPECT_TRUE(eventually(
       [&] {
         return json::parse(replica(0).get("/api/v1/health").body)["store"]["reachable"] == true;
