@@ -26,10 +26,16 @@ using ::testing::HasSubstr;
 using namespace std::chrono_literals;
 
 constexpr int kReplicas = 3;
+// Jobs of the first test and the (samples, control points) of its job (inf_norm_job): the
+// sanitizer build (debug-asan, unoptimised) solves tens of times slower.
 #ifdef NDEBUG
 constexpr int kJobs = 300;
+constexpr int kSamples = 1500;
+constexpr int kControlPoints = 150;
 #else
-constexpr int kJobs = 60;  // the sanitizer build (debug-asan) solves ~10 times slower
+constexpr int kJobs = 60;
+constexpr int kSamples = 400;
+constexpr int kControlPoints = 40;
 #endif
 constexpr const char* kLeaseSeconds = "3";  // renewed every second
 
@@ -121,7 +127,7 @@ class ReplicaTest : public ::testing::Test {
 TEST_F(ReplicaTest, EveryJobRunsExactlyOnceThoughAReplicaIsKilledMidRun) {
   // Small enough for 300 in well under a minute, long enough that all are queued before most
   // have run (the seed job runs faster than it is posted).
-  const std::string job = inf_norm_job(1500, 150).dump();
+  const std::string job = inf_norm_job(kSamples, kControlPoints).dump();
   // The reference: the same job in one process with its file store.
   std::string reference;
   {
