@@ -231,7 +231,7 @@ std::optional<Eigen::VectorXd> solve_max_error_axis(
     const CompensationJob& job, const SampledBasis& basis, const LinearSystem& plant,
     const std::vector<TrackingTerm>& terms, const EqualityConstraints& eq,
     const detail::TravelLimitConstraints& travel, double travel_scale, double u0,
-    const Eigen::VectorXd& p2, AxisSolve& out) {
+    const Eigen::VectorXd& p2, const std::function<bool(double)>& progress, AxisSolve& out) {
   // Dense filtered bases: the error's, and the output derivative limits' (estimate_memory).
   std::vector<Eigen::MatrixXd> dense;
   dense.reserve(4);  // at most N~ and three G N_r; the row families point into it
@@ -269,8 +269,14 @@ std::optional<Eigen::VectorXd> solve_max_error_axis(
     problem.l2 = &l2;
     problem.max_weight = job.objective.max_error_weight;
   }
+  problem.keep_going = [&] { return !progress || progress(0.9); };
   const detail::MaxErrorResult result = detail::solve_max_error(problem, p2);
   out.iterations += result.iterations;
+  if (result.cancelled) {
+    out.status = SolverStatus::kCancelled;
+    out.message = result.message;
+    return std::nullopt;
+  }
   if (!result.converged) {
     out.status = SolverStatus::kMaxIterations;
     out.message = result.message;
@@ -464,8 +470,8 @@ AxisSolve solve_axis(const CompensationJob& job, const AxisJob& axis, std::size_
     p = qp.p;
   }
   if (job.objective.uses_max_error()) {
-    const std::optional<Eigen::VectorXd> q =
-        solve_max_error_axis(job, basis, plant, terms, eq, travel, travel_scale, u0, p, out);
+    const std::optional<Eigen::VectorXd> q = solve_max_error_axis(
+        job, basis, plant, terms, eq, travel, travel_scale, u0, p, progress, out);
     if (!q) return out;
     p = *q;
   }

@@ -13,7 +13,7 @@ namespace {
 
 constexpr int kMaxRounds = 100;
 constexpr int kMaxIterations = 120;
-constexpr double kTolerance = 1e-11;    // primal residual and gap, in units of sigma
+constexpr double kTolerance = 1e-11;  // primal residual and gap, in units of sigma
 // Dual residual: near the optimum D = lambda / s spans 40 decades and the Newton solve loses
 // digits, so it floors near 1e-9; its effect on the objective is |r_d . y| ~ 1e-8 sigma.
 constexpr double kDualTolerance = 1e-8;
@@ -75,7 +75,8 @@ double step_length(const Eigen::VectorXd& s, const Eigen::VectorXd& ds, const Ei
 /// Mehrotra predictor-corrector for min 1/2 y^T P y + c^T y s.t. G y <= h; false if it did not
 /// converge in kMaxIterations.
 bool interior_point(const Eigen::MatrixXd& P, const Eigen::VectorXd& c, const Eigen::MatrixXd& G,
-                    const Eigen::VectorXd& h, Eigen::VectorXd& y, int& iterations) {
+                    const Eigen::VectorXd& h, Eigen::VectorXd& y, int& iterations,
+                    const std::function<bool()>& keep_going, bool& cancelled) {
   const Eigen::Index m = G.rows(), r = G.cols();
   y = Eigen::VectorXd::Zero(r);
   Eigen::VectorXd s = h.cwiseMax(0.1), l = Eigen::VectorXd::Constant(m, 1.0 / double(m));
@@ -83,6 +84,10 @@ bool interior_point(const Eigen::MatrixXd& P, const Eigen::VectorXd& c, const Ei
   const double h_scale = 1 + h.lpNorm<Eigen::Infinity>();
   const double c_scale = 1 + c.lpNorm<Eigen::Infinity>();
   for (int it = 0; it < kMaxIterations; ++it, ++iterations) {
+    if (keep_going && !keep_going()) {  // a DELETE of the job: each iteration is O(m r^2)
+      cancelled = true;
+      return false;
+    }
     const Eigen::VectorXd r_d = P * y + c + G.transpose() * l;
     const Eigen::VectorXd r_p = G * y + s - h;
     const double gap = s.dot(l);
@@ -214,7 +219,11 @@ MaxErrorResult solve_max_error(const MaxErrorProblem& pr, const Eigen::VectorXd&
       Gz.row(i) *= scale;
       h(i) *= scale / sigma;
     }
-    if (!interior_point(P, c_r, Gz, h, y, out.iterations)) {
+    if (!interior_point(P, c_r, Gz, h, y, out.iterations, pr.keep_going, out.cancelled)) {
+      if (out.cancelled) {
+        out.message = "cancelled";
+        return out;
+      }
       out.message = "the max-error interior-point method did not converge (round " +
                     std::to_string(out.rounds) + ", " + std::to_string(m) + " rows)";
       return out;

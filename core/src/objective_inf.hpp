@@ -6,6 +6,7 @@
 // same method minimizes (1/(E+1)) (p'^T H p' - 2 b^T p') + w t^2.
 #pragma once
 
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -32,13 +33,15 @@ struct MaxErrorProblem {
   std::vector<RowFamily> limits;
   const NormalEquations* l2 = nullptr;  ///< with max_weight: the 2-norm part (H, b)
   double max_weight = 0;                ///< w; unused without l2
+  std::function<bool()> keep_going;     ///< asked every iteration; false cancels the solve
 };
 
 struct MaxErrorResult {
   bool converged = false;
-  Eigen::VectorXd p;   ///< p'
-  double t = 0;        ///< max |e_k| at p
-  int iterations = 0;  ///< interior-point iterations over all rounds
+  bool cancelled = false;  ///< keep_going said stop
+  Eigen::VectorXd p;       ///< p'
+  double t = 0;            ///< max |e_k| at p
+  int iterations = 0;      ///< interior-point iterations over all rounds
   int rounds = 0;
   long working_rows = 0;  ///< rows in the last round's working set
   std::string message;
